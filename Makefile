@@ -13,8 +13,9 @@ SCENES := $(wildcard assets_src/*.blend)
 PROFILE ?= preview
 SIZE ?= 1280x720
 CAMERA ?= interior
+FIDELITY_SIZE ?= 480x270
 
-.PHONY: help setup scene bake run render test bench lint fuzz clean
+.PHONY: help setup scene bake run render fidelity test bench lint fuzz clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-8s %s\n", $$1, $$2}'
@@ -44,6 +45,9 @@ run: bake ## bake if needed, then open the viewer (no display: writes a flythrou
 
 render: bake ## render docs/cabin.png headless (CAMERA=interior SIZE=1280x720)
 	$(BIN)/seacabin-view --baked baked/cabin --render docs/cabin.png --camera $(CAMERA) --size $(SIZE)
+
+fidelity: bake ## viewer vs Cycles per camera preset: FLIP, EV bias, pictures in out/fidelity/
+	$(BIN)/seacabin-bake fidelity baked/cabin --out out/fidelity --size $(FIDELITY_SIZE)
 
 test: setup $(VALIDATOR) ## run the test suite (pytest; bakes small fixtures with the preview profile)
 	$(BIN)/pytest -q

@@ -3,6 +3,7 @@
 seacabin-bake SCENE.blend [--out baked] [--profile preview|final] [--only STEP] [--force]
 seacabin-bake env PANORAMA.(hdr|exr) --out DIR [--size N] [--samples N]
 seacabin-bake brdf-lut --size N --out FILE.ktx2
+seacabin-bake fidelity BAKED_SCENE [--blend SCENE.blend] [--out out/fidelity] [--size WxH]
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from rich.table import Table
 from .errors import BakeError
 from .pipeline import STEP_NAMES, bake
 
-TOOLS = {"env": "env_main", "brdf-lut": "brdf_lut_main"}
+TOOLS = {"env": "env_main", "brdf-lut": "brdf_lut_main", "fidelity": "main"}
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -39,7 +40,10 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _tool(name: str, argv: list[str]) -> int:
-    from .ibl import commands
+    if name == "fidelity":
+        from . import fidelity as commands
+    else:
+        from .ibl import commands
 
     return getattr(commands, TOOLS[name])(argv)
 
