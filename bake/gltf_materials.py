@@ -4,6 +4,9 @@ Each baked material becomes: baseColorTexture = <name>_base.png (sRGB), normalTe
 <name>_normal.png (tangent space, OpenGL +Y as glTF wants), and occlusionTexture and
 metallicRoughnessTexture both = <name>_arm.png (R = AO, G = roughness, B = metallic: glTF reads
 occlusion from R and roughness/metallic from G/B). Factors are 1: the maps hold the values.
+An emitting material also gets emissiveTexture = <name>_emissive.png (sRGB, radiance over its
+brightest texel), emissiveFactor = 1 and KHR_materials_emissive_strength = that brightest
+radiance (W/(m^2 sr), the .blend's Emission Color times Emission Strength).
 The scene markers go into asset.extras["markers"].
 
 MikkTSpace gives a zero tangent where a vertex touches only triangles of zero UV area (slivers
@@ -24,6 +27,7 @@ log = logging.getLogger(__name__)
 
 # glTF sampler enums (glTF 2.0 spec, 5.26): LINEAR, LINEAR_MIPMAP_LINEAR, REPEAT.
 _SAMPLER = {"magFilter": 9729, "minFilter": 9987, "wrapS": 10497, "wrapT": 10497}
+EMISSIVE_STRENGTH = "KHR_materials_emissive_strength"
 
 
 @dataclass(frozen=True)
@@ -31,6 +35,8 @@ class MaterialTextures:
     base_color: str  # paths relative to the .gltf
     normal: str
     arm: str
+    emissive: str | None = None  # absent when the material emits nothing
+    emissive_strength: float = 0.0
 
 
 def apply_baked_materials(
@@ -51,7 +57,7 @@ def apply_baked_materials(
     untextured = []
     for mat in doc.get("materials", []):
         tex = textures.get(mat.get("name", ""))
-        for key in ("emissiveTexture", "normalTexture", "occlusionTexture"):
+        for key in ("emissiveTexture", "normalTexture", "occlusionTexture"):  # ours replace them
             mat.pop(key, None)
         if tex is None:
             untextured.append(mat.get("name", ""))
@@ -63,6 +69,18 @@ def apply_baked_materials(
         }
         mat["normalTexture"] = {"index": texture(tex.normal)}
         mat["occlusionTexture"] = {"index": arm}
+        mat.pop("emissiveFactor", None)
+        extensions = mat.get("extensions", {})
+        extensions.pop(EMISSIVE_STRENGTH, None)
+        if tex.emissive:
+            mat["emissiveTexture"] = {"index": texture(tex.emissive)}
+            mat["emissiveFactor"] = [1.0, 1.0, 1.0]
+            if tex.emissive_strength != 1.0:
+                extensions[EMISSIVE_STRENGTH] = {"emissiveStrength": tex.emissive_strength}
+        if extensions:
+            mat["extensions"] = extensions
+        else:
+            mat.pop("extensions", None)
     # Texture i samples image i; the exporter wrote none of its own (plain_materials).
     doc["images"] = images
     doc["textures"] = [{"sampler": 0, "source": i} for i in range(len(images))]
@@ -70,6 +88,13 @@ def apply_baked_materials(
     if not images:
         for key in ("images", "textures", "samplers"):
             doc.pop(key)
+    used = [e for e in doc.get("extensionsUsed", []) if e != EMISSIVE_STRENGTH]
+    if any(EMISSIVE_STRENGTH in m.get("extensions", {}) for m in doc.get("materials", [])):
+        used.append(EMISSIVE_STRENGTH)
+    if used:
+        doc["extensionsUsed"] = used
+    else:
+        doc.pop("extensionsUsed", None)
     if markers is not None:
         doc.setdefault("asset", {}).setdefault("extras", {})["markers"] = markers
     gltf_path.write_text(json.dumps(doc, indent=1) + "\n")

@@ -2,8 +2,10 @@
 
 Per material: base colour, roughness and metallic (the shader's own inputs routed to an Emission
 shader and baked as EMIT, so the value is exact and not weighted by lighting or by 1 - metallic
-as a DIFFUSE colour bake would be), the tangent-space shading normal (NORMAL: the closure normal,
-so Bump and Normal Map nodes are in it) and ambient occlusion (AO, rays of length ao_distance).
+as a DIFFUSE colour bake would be), the emitted radiance (Emission Color times Emission Strength,
+baked as EMIT the same way: linear W/(m^2 sr), may exceed 1), the tangent-space shading normal
+(NORMAL: the closure normal, so Bump and Normal Map nodes are in it) and ambient occlusion (AO,
+rays of length ao_distance).
 
 All users of a material bake into one image through the UV map BAKE_UV (prepare_meshes.py made
 their triangles disjoint there), all at once on the bake proxy (bake_proxy.py), each user
@@ -23,14 +25,18 @@ import numpy as np
 from bake_proxy import BAKE_UV, localize, make_proxy, remove_proxy
 from job import report
 
-PASSES = ("base_color", "roughness", "metallic", "normal", "ao")
+PASSES = ("base_color", "roughness", "metallic", "emission", "normal", "ao")
+EMIT_PASSES = ("base_color", "roughness", "metallic", "emission")
 _BSDFS = {"BSDF_PRINCIPLED", "BSDF_DIFFUSE", "BSDF_GLOSSY", "BSDF_METALLIC", "BSDF_SHEEN"}
 _CHANNEL_INPUT = {
     "BSDF_PRINCIPLED": {
         "base_color": "Base Color",
         "roughness": "Roughness",
         "metallic": "Metallic",
+        "emission": "Emission Color",
+        "emission_strength": "Emission Strength",
     },
+    "EMISSION": {"emission": "Color", "emission_strength": "Strength"},
     "BSDF_DIFFUSE": {"base_color": "Color"},
     "BSDF_GLOSSY": {"base_color": "Color", "roughness": "Roughness"},
     "BSDF_METALLIC": {"base_color": "Base Color", "roughness": "Roughness"},
@@ -44,7 +50,11 @@ _CHANNEL_DEFAULT = {
     "BSDF_METALLIC": {"metallic": 1.0},
 }
 _FALLBACK = {"base_color": 0.8, "roughness": 0.5, "metallic": 0.0}
-_MIX = {"base_color": ("RGBA", "Color"), "normal": ("VECTOR", "Vector")}
+_MIX = {
+    "base_color": ("RGBA", "Color"),
+    "emission": ("RGBA", "Color"),
+    "normal": ("VECTOR", "Vector"),
+}
 
 
 @dataclass
@@ -100,6 +110,8 @@ def _value(tree, socket, channel: str, warn: list[str]):
         return (
             _linked(node.inputs["Normal"]) if node is not None and "Normal" in node.inputs else None
         )
+    if channel == "emission":
+        return _emission(tree, node)
     if node is None:
         return _FALLBACK[channel]
     name = _CHANNEL_INPUT.get(node.type, {}).get(channel)
@@ -110,6 +122,21 @@ def _value(tree, socket, channel: str, warn: list[str]):
         return _FALLBACK[channel]
     inp = node.inputs[name]
     return _linked(inp) or inp.default_value
+
+
+def _emission(tree, node):
+    """Emitted radiance of one shader node: colour times strength (0 for a pure BSDF)."""
+    names = _CHANNEL_INPUT.get(node.type if node is not None else "", {})
+    if "emission" not in names:
+        return 0.0
+    color, strength = (node.inputs[names[k]] for k in ("emission", "emission_strength"))
+    if not color.links and not strength.links:
+        return [c * strength.default_value for c in color.default_value[:3]]
+    scale = tree.nodes.new("ShaderNodeVectorMath")
+    scale.operation = "SCALE"
+    _connect(tree, _linked(color) or color.default_value, scale.inputs["Vector"])
+    _connect(tree, _linked(strength) or strength.default_value, scale.inputs["Scale"])
+    return scale.outputs["Vector"]
 
 
 def _connect(tree, value, socket) -> None:
@@ -224,7 +251,7 @@ def bake_materials(scene, objects, job: dict) -> dict[str, dict[str, np.ndarray]
     images = {t.material.name: t.image for t in targets}
     for name in PASSES:
         t0 = time.perf_counter()
-        emit = name in ("base_color", "roughness", "metallic")
+        emit = name in EMIT_PASSES
         for t in targets:
             _route(t, name, warnings.setdefault(t.material.name, []))
         for image in images.values():
@@ -243,7 +270,8 @@ def bake_materials(scene, objects, job: dict) -> dict[str, dict[str, np.ndarray]
             image.pixels.foreach_get(px)
             px = px.reshape(res, res, 4)[::-1]  # Blender rows run bottom-up, PNG rows top-down
             m = maps.setdefault(mat, {"coverage": px[:, :, 3] > 0.5})
-            m[name] = np.ascontiguousarray(px[:, :, : 3 if name in ("base_color", "normal") else 1])
+            rgb = name in ("base_color", "emission", "normal")
+            m[name] = np.ascontiguousarray(px[:, :, : 3 if rgb else 1])
         report(
             f"baked {name} for {len(maps)} materials at {res}², {scene.cycles.samples} samples: "
             f"{time.perf_counter() - t0:.1f} s"

@@ -43,7 +43,8 @@ class Material:
     base_color: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
     metallic: float = 1.0
     roughness: float = 1.0
-    emissive: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    emissive: tuple[float, float, float] = (0.0, 0.0, 0.0)  # factor times emissive strength
+    emissive_texture: TextureRef | None = None
     base_color_texture: TextureRef | None = None
     metallic_roughness_texture: TextureRef | None = None
     normal_texture: TextureRef | None = None
@@ -246,6 +247,15 @@ def _factor(value, default: float, what: str) -> float:
     return float(value)
 
 
+def _emissive_strength(m: pygltflib.Material, what: str) -> float:
+    """KHR_materials_emissive_strength: a scale on emissiveFactor (1 without the extension)."""
+    ext = _dict(_dict(m.extensions).get("KHR_materials_emissive_strength"))
+    strength = _factor(ext.get("emissiveStrength"), 1.0, f"{what} emissiveStrength")
+    if strength < 0.0:
+        raise GltfError(f"{what} emissiveStrength is negative ({strength})")
+    return strength
+
+
 def _material(reader: _Reader, m: pygltflib.Material, index: int) -> Material:
     pbr = m.pbrMetallicRoughness or pygltflib.PbrMetallicRoughness()
     what = f"material {index}"
@@ -254,7 +264,11 @@ def _material(reader: _Reader, m: pygltflib.Material, index: int) -> Material:
         base_color=tuple(_floats(pbr.baseColorFactor, 4, f"{what} baseColorFactor") or (1,) * 4),
         metallic=_factor(pbr.metallicFactor, 1.0, f"{what} metallicFactor"),
         roughness=_factor(pbr.roughnessFactor, 1.0, f"{what} roughnessFactor"),
-        emissive=tuple(_floats(m.emissiveFactor, 3, f"{what} emissiveFactor") or (0, 0, 0)),
+        emissive=tuple(
+            c * _emissive_strength(m, what)
+            for c in _floats(m.emissiveFactor, 3, f"{what} emissiveFactor") or (0, 0, 0)
+        ),
+        emissive_texture=reader.texture(m.emissiveTexture, srgb=True),
         base_color_texture=reader.texture(pbr.baseColorTexture, srgb=True),
         metallic_roughness_texture=reader.texture(pbr.metallicRoughnessTexture, srgb=False),
         normal_texture=reader.texture(m.normalTexture, srgb=False),

@@ -120,6 +120,7 @@ class Scene:
             "metal_rough_tex": (material.metallic_roughness_texture, "white"),
             "normal_tex": (material.normal_texture, "flat_normal"),
             "occlusion_tex": (material.occlusion_texture, "white"),
+            "emissive_tex": (material.emissive_texture, "white"),
         }
         textures = {
             slot: self.texture(ref) if ref else self.defaults[fallback]

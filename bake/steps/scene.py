@@ -70,6 +70,7 @@ _EMPTY = {
     "normal": (0.5, 0.5, 1.0),
     "roughness": 0.5,
     "metallic": 0.0,
+    "emission": (0.0, 0.0, 0.0),
     "ao": 1.0,
 }
 
@@ -93,7 +94,7 @@ def _file_stem(name: str, taken: set[str]) -> str:
 
 
 def write_textures(maps_dir: Path, maps: dict[str, str], out_dir: Path, bits: int) -> dict:
-    """The child's .npz planes -> textures/<material>_{base,normal,arm}.png."""
+    """The child's .npz planes -> textures/<material>_{base,normal,arm,emissive}.png."""
     textures: dict[str, MaterialTextures] = {}
     taken: set[str] = set()
     for mat in sorted(maps):
@@ -109,9 +110,19 @@ def write_textures(maps_dir: Path, maps: dict[str, str], out_dir: Path, bits: in
             coverage = np.ones(shape, bool)
         planes = {k: pad(v, coverage) for k, v in planes.items()}
         stem = _file_stem(mat, taken)
+        # Emission: an sRGB texture of the radiance over its brightest texel, which becomes
+        # the emissive strength (KHR_materials_emissive_strength), so the glTF holds > 1.
+        emission = planes.get("emission", np.zeros((1, 1, 3), np.float32))
+        strength = float(emission.max())
         tex = MaterialTextures(
-            f"textures/{stem}_base.png", f"textures/{stem}_normal.png", f"textures/{stem}_arm.png"
+            f"textures/{stem}_base.png",
+            f"textures/{stem}_normal.png",
+            f"textures/{stem}_arm.png",
+            f"textures/{stem}_emissive.png" if strength > 0.0 else None,
+            strength,
         )
+        if tex.emissive:
+            write_srgb_png(out_dir / tex.emissive, emission / strength, bits)
         write_srgb_png(out_dir / tex.base_color, planes["base_color"], bits)
         write_normal_png(out_dir / tex.normal, planes["normal"], bits)
         write_arm_png(

@@ -14,6 +14,7 @@ from ..shadow_map import bind_sun_shadow, load_shadow_map
 
 TEXTURE_UNITS = ("base_color_tex", "metal_rough_tex", "normal_tex", "occlusion_tex")
 IBL_UNITS = {"u_brdf_lut": 4, "u_sky_specular": 5, "u_probe_specular0": 6, "u_probe_specular1": 7}
+EMISSIVE_UNIT = 9  # above the shadow map's unit (runtime/shadow_map.py)
 
 
 class PbrPass:
@@ -24,6 +25,7 @@ class PbrPass:
             self.program[name] = unit
         for name, unit in IBL_UNITS.items():  # set even without IBL: samplers must not share units
             self.program[name] = unit
+        self.program["emissive_tex"] = EMISSIVE_UNIT
         layout = "3f 3f 4f 2f"
         attrs = ("in_position", "in_normal", "in_tangent", "in_uv")
         self.vaos = [
@@ -110,6 +112,7 @@ class PbrPass:
             p["u_has_tangents"] = m.normal_texture is not None
             for unit, name in enumerate(TEXTURE_UNITS):
                 prim.textures[name].use(unit)
+            prim.textures["emissive_tex"].use(EMISSIVE_UNIT)
             if m.double_sided:
                 self.ctx.disable(moderngl.CULL_FACE)
             else:

@@ -50,7 +50,7 @@ uniform float u_metallic;
 uniform float u_roughness;
 uniform float u_normal_scale;
 uniform float u_occlusion_strength;
-uniform vec3 u_emissive;
+uniform vec3 u_emissive;         // glTF emissiveFactor times KHR_materials_emissive_strength
 uniform bool u_has_tangents;
 uniform vec3 u_ambient;          // constant ambient radiance (used when IBL is off)
 
@@ -74,6 +74,7 @@ uniform sampler2D base_color_tex;
 uniform sampler2D metal_rough_tex;   // glTF: G = roughness, B = metallic
 uniform sampler2D normal_tex;
 uniform sampler2D occlusion_tex;     // glTF: R = occlusion (the same ARM image)
+uniform sampler2D emissive_tex;      // sRGB, decoded on upload; white when absent
 
 layout(location = 0) out vec4 out_color;
 
@@ -150,7 +151,7 @@ void main() {
         vec3 c_diff = mix(base.rgb, vec3(0.0), metallic);
         color += u_ambient * c_diff * ao;
     }
-    color += u_emissive;
+    color += u_emissive * texture(emissive_tex, v_uv).rgb;  // radiance, W/(m^2 sr)
     out_color = vec4(color, 1.0);
 }
 #endif
