@@ -34,6 +34,7 @@ class Settings:
     ibl: bool = True
     shadows: str = "pcf"  # off | pcf | pcss
     shadow_kernel: int = 16  # Poisson taps
+    lamp_shadows: bool = True  # the lamps' baked distance cubes (runtime/lamp_shadows.py)
     mirror: bool = True
     ocean: bool = True
     ocean_wireframe: bool = False

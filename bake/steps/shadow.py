@@ -13,6 +13,10 @@ no surface is). It is written as shadow/sun_depth.exr (one float32 channel "Z", 
 at v = 1, as image files are stored). The manifest data holds the matrices (row-major, applied
 as M @ v to column vectors, glTF world metres, +Y up), the depth range, the texel size and the
 recommended biases that runtime/shadow_map.py hands to runtime/shaders/shadow.glsl.
+
+The scene's lamps (KHR_lights_punctual point and spot lights) are static too: each gets a
+distance cube (bake/lamp_cubes.py) in shadow/lamp_<i>.exr, listed under "lamps" with the lamp's
+name and position and the radius its soft shadows assume (runtime/lamp_shadows.py).
 """
 
 from __future__ import annotations
@@ -32,6 +36,7 @@ from runtime.mathutil import gl_bytes, orthographic
 
 from ..errors import BakeError
 from ..formats.exr import write_exr
+from ..lamp_cubes import EMPTY, render_cubes
 from ..pipeline import StepContext
 
 log = logging.getLogger(__name__)
@@ -39,7 +44,12 @@ log = logging.getLogger(__name__)
 NAME = "shadow"
 DEPENDS: tuple[str, ...] = ("markers", "scene")
 READS_BLEND = False
-SOURCES = (SHADER_DIR / "shadow_depth.glsl", Path(gltf_model.__file__))  # the loader shapes the map
+SOURCES = (  # the loader shapes the maps
+    SHADER_DIR / "shadow_depth.glsl",
+    SHADER_DIR / "lamp_depth.glsl",
+    Path(gltf_model.__file__),
+    Path(__file__).parent.parent / "lamp_cubes.py",
+)
 MAP = "shadow/sun_depth.exr"
 _ROTATION_STEPS = 180  # light roll angles tried over [0, 90) degrees (0.5 degree apart)
 
@@ -53,9 +63,14 @@ class Options:
     slope_bias: float = 0.5  # along the light ray, times tan(incidence)
     normal_offset: float = 1.0  # along the surface normal, times sin(incidence)
     pcf_radius: float = 1.5  # PCF filter radius
+    lamp_cube_size: int = 512  # texels per side of each lamp's distance cube face
+    # Radius (m) of the lamps' light-emitting sphere, which sets their penumbrae. glTF has no
+    # field for it; the cabin's lamps have a Blender radius (shadow_soft_size) of 0.03 m.
+    lamp_radius: float = 0.03
 
 
-PROFILES = {"preview": Options(size=1024), "final": Options()}
+PROFILES = {"preview": Options(size=1024, lamp_cube_size=256), "final": Options()}
+MAX_LAMPS = 8  # runtime/scene.py MAX_LAMPS: the lamps the runtime lights with
 
 
 @dataclass(frozen=True)
@@ -209,8 +224,9 @@ def run(ctx: StepContext, options: Options) -> dict:
         raise BakeError(ctx.blend, str(exc)) from None
     ctx.progress(0.1)
     depth = render_depth(model, frustum.view_proj, options.size)
-    ctx.progress(0.8)
+    ctx.progress(0.6)
     write_depth_exr(ctx.out_dir / MAP, depth)
+    lamps = _lamp_cubes(model, options, ctx.out_dir)
     ctx.progress(1.0)
     texel_xy = [frustum.extent[0] / options.size, frustum.extent[1] / options.size]
     log.info(
@@ -248,4 +264,30 @@ def run(ctx: StepContext, options: Options) -> dict:
             "normal_offset": options.normal_offset,
         },
         "pcf_radius": options.pcf_radius,
+        "lamps": lamps,
     }
+
+
+def _lamp_cubes(model: Model, options: Options, out_dir: Path) -> list[dict]:
+    """Write shadow/lamp_<i>.exr for each runtime lamp; the manifest entries."""
+    lamps = [light for light in model.lights if light.type != "directional"][:MAX_LAMPS]
+    n = options.lamp_cube_size
+    cubes = render_cubes(model, [lamp.position for lamp in lamps], n, options.lamp_radius)
+    entries = []
+    for i, (lamp, cube) in enumerate(zip(lamps, cubes, strict=True)):
+        rel = f"shadow/lamp_{i}.exr"
+        write_exr(out_dir / rel, cube[:, :, None], channel_names=("Z",))
+        entries.append(
+            {
+                "name": lamp.name,
+                "type": lamp.type,
+                "map": rel,
+                "size": n,
+                "position": [float(v) for v in lamp.position],
+                "radius": options.lamp_radius,
+                "faces": "+X -X +Y -Y +Z -Z stacked top to bottom, rows in framebuffer order",
+                "encoding": f"float32 radial distance from the lamp (m), {EMPTY:g} where empty",
+            }
+        )
+    log.info("shadow: %d lamp distance cubes of %d² per face", len(entries), n)
+    return entries

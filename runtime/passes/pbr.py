@@ -8,6 +8,7 @@ import numpy as np
 from ..environment import MAX_PROBES, Lighting
 from ..frame import Frame
 from ..glsl import ProgramCache
+from ..lamp_shadows import bind_lamp_shadows, load_lamp_shadows
 from ..mathutil import gl_bytes
 from ..scene import MAX_LAMPS, Scene
 from ..shadow_map import bind_sun_shadow, load_shadow_map
@@ -34,6 +35,7 @@ class PbrPass:
         ]
         self._set_lights()
         self.shadow = load_shadow_map(ctx, scene.bakeset)  # None: no shadow step, shadows off
+        self.lamp_shadows = load_lamp_shadows(ctx, scene.bakeset, scene.lamps)
         self.lighting: Lighting | None = scene.lighting  # None: no ibl step, constant ambient
         if self.lighting is not None:
             self._set_environment(self.lighting)
@@ -96,6 +98,7 @@ class PbrPass:
         p["u_clip_plane"] = tuple(frame.clip_plane)
         p["u_ambient"] = (frame.settings.ambient,) * 3
         bind_sun_shadow(p, self.shadow, frame.settings)
+        bind_lamp_shadows(p, self.lamp_shadows, frame.settings.lamp_shadows)
         p["u_ibl"] = bool(frame.settings.ibl and self.lighting is not None)
         if self.lighting is not None:
             self._bind_environment()

@@ -2,6 +2,7 @@
 // and an ambient term. Output: linear scene-referred radiance (tone mapping is the post pass).
 #include "brdf.glsl"
 #include "shadow.glsl"
+#include "lamp_shadow.glsl"
 #include "ibl.glsl"
 
 #ifdef VERTEX_SHADER
@@ -143,6 +144,8 @@ void main() {
         float dist2 = max(dot(d, d), 1e-4);
         vec3 L = d * inversesqrt(dist2);
         vec3 E = u_lamp_intensity[i] * spot_factor(i, L) / dist2;  // inverse-square law
+        if (max(E.r, max(E.g, E.b)) <= 0.0 || dot(N, L) <= 0.0) continue;
+        E *= lamp_visibility(i, u_lamp_pos[i], v_world, Ng);  // diffuse and specular alike
         color += brdf_direct(N, V, L, base.rgb, metallic, roughness, E);
     }
     if (u_ibl) {
