@@ -16,6 +16,9 @@ from ..shadow_map import bind_sun_shadow, load_shadow_map
 TEXTURE_UNITS = ("base_color_tex", "metal_rough_tex", "normal_tex", "occlusion_tex")
 IBL_UNITS = {"u_brdf_lut": 4, "u_sky_specular": 5, "u_probe_specular0": 6, "u_probe_specular1": 7}
 EMISSIVE_UNIT = 9  # above the shadow map's unit (runtime/shadow_map.py)
+# Probe influence fades over this distance outside its box: more than a wall's thickness and
+# the cabin's 0.14 m between the room and terrace boxes, less than a room.
+PROBE_MARGIN = 0.3
 
 
 class PbrPass:
@@ -46,6 +49,7 @@ class PbrPass:
         p["u_sky_levels"] = float(lighting.sky.levels)
         probes = lighting.probes[:MAX_PROBES]
         p["u_probe_count"] = len(probes)
+        p["u_probe_margin"] = PROBE_MARGIN
         sh = np.zeros((9 * MAX_PROBES, 3), "f4")
         levels = np.ones(MAX_PROBES, "f4")
         vec = {k: np.zeros((MAX_PROBES, 3), "f4") for k in ("pos", "min", "max")}

@@ -70,6 +70,7 @@ uniform float u_probe_levels[MAX_PROBES];
 uniform vec3 u_probe_pos[MAX_PROBES];
 uniform vec3 u_probe_min[MAX_PROBES];
 uniform vec3 u_probe_max[MAX_PROBES];
+uniform float u_probe_margin;        // metres over which a probe's influence fades outside its box
 
 uniform sampler2D base_color_tex;
 uniform sampler2D metal_rough_tex;   // glTF: G = roughness, B = metallic
@@ -99,28 +100,44 @@ float spot_factor(int i, vec3 L) {
     return smoothstep(u_lamp_cone[i].x, u_lamp_cone[i].y, cd);
 }
 
-bool inside(vec3 p, int i) {
-    return all(greaterThanEqual(p, u_probe_min[i])) && all(lessThanEqual(p, u_probe_max[i]));
+// Influence of probe i at p: 1 inside its box, falling smoothly to 0 at u_probe_margin metres
+// outside it, so a wall on the box boundary never flips between probe and sky, and the gap
+// between two adjacent boxes (the room and the terrace) is covered by both.
+float probe_influence(vec3 p, int i) {
+    vec3 outside = max(max(u_probe_min[i] - p, p - u_probe_max[i]), vec3(0.0));
+    return 1.0 - smoothstep(0.0, u_probe_margin, length(outside));
 }
 
-// Split-sum IBL from the first probe whose influence box holds the point (box-projected
-// lookup), else from the sky.
+vec3 probe_light(int i, vec3 N, vec3 V, vec3 base, float metallic, float roughness, float ao,
+                 vec3 R) {
+    vec3 sh[9];
+    for (int k = 0; k < 9; ++k) sh[k] = u_probe_sh[9 * i + k];
+    vec3 dir = ibl_box_project(v_world, R, u_probe_pos[i], u_probe_min[i], u_probe_max[i]);
+    if (i == 0)
+        return ibl_shade(N, V, base, metallic, roughness, ao, sh, u_probe_specular0,
+                         u_probe_levels[0], u_brdf_lut, dir);
+    return ibl_shade(N, V, base, metallic, roughness, ao, sh, u_probe_specular1,
+                     u_probe_levels[1], u_brdf_lut, dir);
+}
+
+// Split-sum IBL from the probes in order of precedence, each taking its influence of what the
+// ones before it left (the first probe whose box holds the point takes all of it), and the sky
+// for the rest.
 vec3 image_based_light(vec3 N, vec3 V, vec3 base, float metallic, float roughness, float ao) {
     vec3 R = ibl_dominant_direction(N, reflect(-V, N), roughness);
-    vec3 sh[9];
+    vec3 light = vec3(0.0);
+    float left = 1.0;
     for (int i = 0; i < u_probe_count; ++i) {
-        if (!inside(v_world, i)) continue;
-        for (int k = 0; k < 9; ++k) sh[k] = u_probe_sh[9 * i + k];
-        vec3 dir = ibl_box_project(v_world, R, u_probe_pos[i], u_probe_min[i], u_probe_max[i]);
-        if (i == 0)
-            return ibl_shade(N, V, base, metallic, roughness, ao, sh, u_probe_specular0,
-                             u_probe_levels[0], u_brdf_lut, dir);
-        return ibl_shade(N, V, base, metallic, roughness, ao, sh, u_probe_specular1,
-                         u_probe_levels[1], u_brdf_lut, dir);
+        float w = left * probe_influence(v_world, i);
+        if (w <= 0.0) continue;
+        light += w * probe_light(i, N, V, base, metallic, roughness, ao, R);
+        left -= w;
     }
+    if (left <= 0.0) return light;
+    vec3 sh[9];
     for (int k = 0; k < 9; ++k) sh[k] = u_sky_sh[k];
-    return ibl_shade(N, V, base, metallic, roughness, ao, sh, u_sky_specular, u_sky_levels,
-                     u_brdf_lut, R);
+    return light + left * ibl_shade(N, V, base, metallic, roughness, ao, sh, u_sky_specular,
+                                    u_sky_levels, u_brdf_lut, R);
 }
 
 void main() {
