@@ -1,0 +1,47 @@
+"""The viewer's frame of a small fixture room against Cycles rendering the same .blend.
+
+tests/fixtures/build_fixture_room.py: a window letting the sun in, a point lamp inside an open
+tube shade, an emissive panel, the room's corners. The whole pipeline bakes it (preview
+profile) and bake/fidelity.py compares the viewer at 160x90 with Cycles (32 samples,
+OpenImageDenoise, Khronos PBR Neutral on both sides) by mean FLIP (LDR).
+
+Measured on Mesa llvmpipe: 0.357 with every effect on; 0.418 with the lamp's shadow cube
+switched off (its light then leaks through the shade's wall onto walls and floor). The limit
+0.38 sits between them. The remaining error is diffuse indirect light that one SH9 probe
+cannot place (the bright patch's bounce, the lamp's bounce off the ceiling) and the window,
+where the viewer's FFT ocean stands in for the flat sea plane.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from bake.fidelity import Options, run_fidelity
+from runtime.frame import Settings
+from tests.bake.scenes import build_blend
+
+pytestmark = pytest.mark.slow
+FLIP_LIMIT = 0.38
+OPTIONS = Options(size=(160, 90), samples=32)
+
+
+@pytest.fixture(scope="module")
+def room(tmp_path_factory):
+    from bake.pipeline import bake
+
+    d = tmp_path_factory.mktemp("fixture_room")
+    blend = build_blend("build_fixture_room", d / "room.blend")
+    bake(blend, d / "baked", profile="preview")
+    return d / "baked" / "room", blend, d / "fidelity"
+
+
+def test_viewer_matches_cycles(room):
+    baked, blend, out = room
+    (result,) = run_fidelity(baked, blend, out, OPTIONS)
+    assert result.flip <= FLIP_LIMIT, f"mean FLIP {result.flip:.3f} > {FLIP_LIMIT}; see {out}"
+
+
+def test_fails_without_lamp_shadows(room):
+    baked, blend, out = room
+    (result,) = run_fidelity(baked, blend, out, OPTIONS, Settings(lamp_shadows=False))
+    assert result.flip > FLIP_LIMIT, f"mean FLIP {result.flip:.3f} without lamp shadows"
