@@ -86,22 +86,40 @@ def _sea(obj) -> dict:
     return out
 
 
+def vertical_fov(cam, scene) -> float:
+    """The vertical field of view Blender renders `cam` with at the scene's resolution.
+
+    As Blender's camera parameters do it: Sensor Fit picks the sensor side (AUTO: the sensor
+    width along the larger image side; HORIZONTAL: the width along x; VERTICAL: the height
+    along y) and the pixel aspect ratio counts in the image's shape.
+    """
+    render = scene.render
+    width = render.resolution_x * render.pixel_aspect_x
+    height = render.resolution_y * render.pixel_aspect_y
+    fit, size = cam.sensor_fit, cam.sensor_width
+    if fit == "AUTO":
+        fit = "HORIZONTAL" if width >= height else "VERTICAL"
+    elif fit == "VERTICAL":
+        size = cam.sensor_height
+    half = size / (2.0 * cam.lens)  # tan of half the angle along the fitted side
+    if fit == "HORIZONTAL":
+        half *= height / width
+    return 2.0 * math.atan(half)
+
+
 def _camera(obj, scene) -> dict:
     mw = obj.matrix_world
     rot = mw.to_3x3()
     forward = (rot @ Vector((0, 0, -1))).normalized()
     up = (rot @ Vector((0, 1, 0))).normalized()
     cam = obj.data
-    aspect = scene.render.resolution_x / max(1, scene.render.resolution_y)
-    # Blender's angle is along the larger sensor side; store the vertical field of view.
-    yfov = cam.angle_y if aspect < 1.0 else 2 * math.atan(math.tan(cam.angle_x / 2) / aspect)
     return {
         "name": obj.name,
         "order": int(obj.get("seacabin_order", 0)),
         "position": to_gltf(mw.translation),
         "forward": to_gltf(forward),
         "up": to_gltf(up),
-        "yfov": float(yfov),
+        "yfov": float(vertical_fov(cam, scene)),
         "near": float(cam.clip_start),
         "far": float(cam.clip_end),
     }
