@@ -14,7 +14,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from .errors import BakeError
+from .errors import BakeError, BakeErrors
 
 log = logging.getLogger(__name__)
 
@@ -39,10 +39,15 @@ def run_blender_script(script: str, job: dict, source: Path, timeout: float | No
             raise BakeError(
                 source, f"Blender script {script} timed out after {timeout} s"
             ) from None
+        errors = []
         for line in proc.stdout.splitlines():
             if line.startswith(ERROR_TAG):
                 path, _, problem = line[len(ERROR_TAG) :].partition(": ")
-                raise BakeError(path, problem)
+                errors.append(BakeError(path, problem))
+        if len(errors) == 1:
+            raise errors[0]
+        if errors:
+            raise BakeErrors(errors)
         if proc.returncode != 0 or not result_path.exists():
             tail = (proc.stderr.strip().splitlines() or proc.stdout.strip().splitlines() or ["?"])[
                 -1

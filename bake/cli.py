@@ -89,7 +89,8 @@ def main(argv: list[str] | None = None) -> int:
             )
         except BakeError as exc:
             progress.stop()
-            print(f"seacabin-bake: error: {exc}", file=sys.stderr)  # noqa: T201 - one line, unwrapped
+            for line in str(exc).splitlines():  # one line per problem, unwrapped
+                print(f"seacabin-bake: error: {line}", file=sys.stderr)  # noqa: T201
             return 2
     table = Table(title=f"bake {args.blend.name} ({args.profile})")
     for column in ("step", "status", "seconds", "files"):

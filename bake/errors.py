@@ -12,3 +12,18 @@ class BakeError(Exception):
         self.path = Path(path)
         self.problem = " ".join(str(problem).split())  # always one line
         super().__init__(f"{self.path}: {self.problem}")
+
+
+class BakeErrors(BakeError):
+    """Several problems found at once (a .blend checked against the contract); one line each.
+
+    `str()` is the lines joined by newlines; `errors` holds them as BakeErrors.
+    """
+
+    def __init__(self, errors: list[BakeError]) -> None:
+        super().__init__(errors[0].path, errors[0].problem)
+        self.errors = errors
+        self.args = ("\n".join(str(e) for e in errors),)
+
+    def __str__(self) -> str:
+        return self.args[0]

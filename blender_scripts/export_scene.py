@@ -20,6 +20,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 import bpy  # noqa: E402
 from bake_materials import bake_materials, save_maps  # noqa: E402
+from contract import use_render_levels  # noqa: E402
 from job import JobError, main, open_blend, report  # noqa: E402
 from markers import read_markers  # noqa: E402
 from prepare_meshes import GEOMETRY, clean, keep_only_bake_uv, lay_out, realize  # noqa: E402
@@ -60,6 +61,7 @@ def run(job: dict) -> dict:
     t0 = time.perf_counter()
     scene = open_blend(blend)
     validate(scene, blend)
+    use_render_levels(scene)  # bake and export what a render shows, not the viewport
     read_markers(scene, blend)  # the markers step reads them; here only their errors count
     objects = realize(scene)
     cleanup = clean(objects, float(job["merge_distance"]))

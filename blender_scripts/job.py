@@ -20,6 +20,14 @@ class JobError(Exception):
         self.problem = problem
 
 
+class ContractError(JobError):
+    """Several problems, each (file, problem), each reported on its own line."""
+
+    def __init__(self, problems: list[tuple[str, str]]) -> None:
+        super().__init__(*problems[0])
+        self.problems = problems
+
+
 def report(message: str) -> None:
     """A log line the parent shows in its own log."""
     print(f"SEACABIN-LOG {message}", flush=True)
@@ -49,7 +57,8 @@ def main(run: Callable[[dict], dict]) -> None:
     try:
         result = run(job)
     except JobError as exc:
-        print(f"SEACABIN-ERROR {exc.path}: {' '.join(exc.problem.split())}", flush=True)
+        for path, problem in getattr(exc, "problems", [(exc.path, exc.problem)]):
+            print(f"SEACABIN-ERROR {path}: {' '.join(problem.split())}", flush=True)
         sys.exit(2)
     except Exception as exc:  # noqa: BLE001 - any crash is reported against the source file
         traceback.print_exc()

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 
 import bpy  # noqa: F401 - mathutils is importable only once bpy is loaded
+from contract import capture_point
 from job import JobError
 from mathutils import Vector
 
@@ -141,7 +142,7 @@ def read_markers(scene, blend: str) -> dict:
         "sea": _sea(seas[0]) if seas else None,
         "camera_box": _box(boxes[0]) if boxes else None,
         "probes": [
-            {"name": o.name, "position": to_gltf(o.matrix_world.translation), "box": _box(o)}
+            {"name": o.name, "position": to_gltf(capture_point(o)), "box": _box(o)}
             for o in by_role("probe")
         ],
         "cameras": [_camera(o, scene) for o in cameras],

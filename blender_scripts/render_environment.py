@@ -217,7 +217,8 @@ def run_sky(job: dict) -> dict:
     scene = bpy.data.scenes.new("seacabin_sky")  # world, sea and sun lamp: no cabin geometry
     configure_cycles(scene, job["render"])
     pos = job["position"]
-    add_sea(scene.collection, job["sea"], pos[:2])
+    if job["sea"] is not None:  # no sea marker: no sea
+        add_sea(scene.collection, job["sea"], pos[:2])
     add_sun_lamp(scene.collection, job["sun"])
     add_panorama_camera(scene).location = pos
     scene.world = build_world(settings, job["sun"], False, job["render"]["world_map"])
@@ -241,7 +242,8 @@ def run_probes(job: dict) -> dict:
     probes = job["probes"]
     cx = sum(p["position"][0] for p in probes) / len(probes)
     cy = sum(p["position"][1] for p in probes) / len(probes)
-    add_sea(scene.collection, job["sea"], (cx, cy))
+    if job["sea"] is not None:
+        add_sea(scene.collection, job["sea"], (cx, cy))
     camera = add_panorama_camera(scene)
     for probe in probes:
         camera.location = probe["position"]

@@ -52,7 +52,8 @@ class Renderer:
         self.programs = ProgramCache(ctx)
         self.pbr = PbrPass(ctx, self.programs, scene)
         self.sky = SkyPass(ctx, self.programs, scene)
-        has_ocean = scene.bakeset.has_step("ocean")
+        # A scene without a sea marker bakes an ocean step without a spectrum file: no ocean.
+        has_ocean = scene.bakeset.has_step("ocean") and bool(scene.bakeset.step("ocean")["file"])
         self.ocean = OceanPass(ctx, self.programs, scene) if has_ocean else None
         self.post = PostPass(ctx, self.programs)
         self.mirror = MirrorPass(ctx, self.programs, scene, self)

@@ -1,4 +1,9 @@
-"""Step `markers`: the scene markers (sun, mirrors, sea, camera box, probes, camera presets).
+"""Step `markers`: check the .blend against the contract, then read the scene markers (sun,
+mirrors, sea, camera box, probes, camera presets).
+
+The check (blender_scripts/contract.py) lists every broken rule of assets_src/README.md at
+once, one line each, and fails the bake before any step that starts Cycles: all of them depend
+on this one.
 
 Reads only the .blend; cheap. Steps that need only markers (ocean, sky) depend on this step,
 so editing a material reruns this one but, its output unchanged, not them.
@@ -15,7 +20,12 @@ from ..pipeline import StepContext
 NAME = "markers"
 DEPENDS: tuple[str, ...] = ()
 READS_BLEND = True
-SOURCES = (SCRIPTS / "read_markers.py", SCRIPTS / "markers.py", SCRIPTS / "job.py")
+SOURCES = (
+    SCRIPTS / "read_markers.py",
+    SCRIPTS / "contract.py",
+    SCRIPTS / "markers.py",
+    SCRIPTS / "job.py",
+)
 
 
 @dataclass(frozen=True)

@@ -5,6 +5,8 @@ Reads the sea marker (markers step data["sea"]); any field it lacks comes from O
 texel (column i, row j) = bin k = 2 pi (fftfreq i, fftfreq j) N / patch (x, z) holding
 (Re h0(k), Im h0(k), Re h0(-k), Im h0(-k)) in metres (bake/ocean_spectrum.py). The returned data
 (manifest steps.ocean.data) holds everything the runtime needs to evolve and draw the sea.
+A scene without a sea marker has no sea: the step then writes no file and its data says so
+({"file": null}), and the runtime draws no ocean.
 """
 
 from __future__ import annotations
@@ -109,6 +111,11 @@ def _write_exr(path: Path, image: np.ndarray) -> None:
 
 
 def run(ctx: StepContext, options: Options) -> dict:
+    markers = ctx.deps["markers"].data if "markers" in ctx.deps else {}
+    if markers.get("sea") is None:
+        # No sea marker, no sea: an ocean at a default level would flood whatever is there.
+        log.info("ocean: the scene has no sea marker; no ocean")
+        return {"file": None, "reason": "no sea marker"}
     p = _sea_params(ctx, options)
     if p.spectrum not in ("phillips", "jonswap"):
         raise BakeError(f"bake/steps/{NAME}.py", f"unknown spectrum '{p.spectrum}'")

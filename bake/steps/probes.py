@@ -15,6 +15,7 @@ v = acos(y) / pi (top row straight up, +Y in glTF), centre column looking along 
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import re
 from dataclasses import dataclass
@@ -66,7 +67,10 @@ PROFILES = {"preview": Options(width=256, samples=32), "final": Options()}
 
 
 def probe_file(name: str) -> str:
-    return f"env/probe_{_SAFE.sub('_', name)}.exr"
+    """A file name unique to `name`: the name made safe, plus a short hash of the name itself,
+    so names that differ only in characters the safe form drops (non-ASCII) stay apart."""
+    digest = hashlib.sha256(name.encode("utf-8")).hexdigest()[:8]
+    return f"env/probe_{_SAFE.sub('_', name)}_{digest}.exr"
 
 
 def run(ctx: StepContext, options: Options) -> dict:

@@ -154,8 +154,11 @@ def sun_job(markers: dict, where) -> dict:
     }
 
 
-def sea_job(markers: dict, sea: SeaSurface) -> dict:
-    level = (markers.get("sea") or {}).get("level", sea.level)  # glTF Y = Blender Z
+def sea_job(markers: dict, sea: SeaSurface) -> dict | None:
+    """The water plane for the child, or None: a scene without a sea marker has no sea."""
+    if markers.get("sea") is None:
+        return None
+    level = markers["sea"].get("level", sea.level)  # glTF Y = Blender Z
     return dict(asdict(sea), level=float(level))
 
 
@@ -185,14 +188,16 @@ def base_job(ctx: StepContext, mode: str, sky: SkyModel, sea: SeaSurface) -> dic
     }
 
 
-def viewpoint(markers: dict, sea_level: float) -> list[float]:
-    """Where the sky is rendered from (glTF): the camera box centre, else 2 m above the sea."""
+def viewpoint(markers: dict, sea_level: float | None) -> list[float]:
+    """Where the sky is rendered from (glTF): the camera box centre, else 2 m above the sea
+    (or above the floor at y = 0 when there is no sea)."""
     box = markers.get("camera_box")
     if box:
         centre = [(a + b) / 2 for a, b in zip(box["min"], box["max"], strict=True)]
-        centre[1] = max(centre[1], sea_level + 0.5)
+        if sea_level is not None:
+            centre[1] = max(centre[1], sea_level + 0.5)
         return centre
-    return [0.0, sea_level + 2.0, 0.0]
+    return [0.0, (sea_level or 0.0) + 2.0, 0.0]
 
 
 def horizon_radiance(pano: np.ndarray) -> list[float]:
@@ -205,7 +210,7 @@ def run(ctx: StepContext, options: Options) -> dict:
     check_options(options.width, options.samples, f"bake/steps/{NAME}.py")
     markers = ctx.deps["markers"].data
     job = base_job(ctx, "sky", options.sky, options.sea)
-    position = viewpoint(markers, job["sea"]["level"])
+    position = viewpoint(markers, job["sea"]["level"] if job["sea"] else None)
     files = {"ibl": IBL_FILE, "display": DISPLAY_FILE if options.display else None}
     job.update(
         render=render_job(options),

@@ -122,7 +122,8 @@ def test_bad_input_is_one_clear_error():
 
 
 def test_sky_data_names_the_model_and_the_marker_sun(env):
-    """The fixture world's sky sun sits at 70 deg: the bake must use the lamp's 30 deg instead."""
+    """The sky's sun is the lamp's (30 deg up at azimuth 120 deg; the contract checks that the
+    world agrees with the lamp)."""
     sky = env["sky"]
     assert sky["sky_type"] == "MULTIPLE_SCATTERING" and sky["sky_source"] == "blend world"
     assert sky["sun_elevation_deg"] == pytest.approx(30.0, abs=1e-3)

@@ -171,8 +171,15 @@ def test_step_writes_h0_and_falls_back_to_option_defaults(tmp_path):
     assert data["unresolved_slope_variance"] > 0
 
 
-def test_step_without_sea_marker_uses_defaults(tmp_path):
-    data = ocean_step.run(_markers(tmp_path, None), ocean_step.PROFILES["preview"])
+def test_step_without_sea_marker_bakes_no_ocean(tmp_path):
+    ctx = _markers(tmp_path, None)
+    data = ocean_step.run(ctx, ocean_step.PROFILES["preview"])
+    assert data["file"] is None
+    assert not any(ctx.out_dir.rglob("*")), "files written for a scene without sea"
+
+
+def test_step_with_partial_sea_marker_uses_defaults(tmp_path):
+    data = ocean_step.run(_markers(tmp_path, {"level": -1.0}), ocean_step.PROFILES["preview"])
     assert data["wind_speed"] == ocean_step.Options().wind_speed
 
 
