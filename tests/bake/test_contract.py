@@ -88,8 +88,7 @@ def test_probe_capture_point_is_its_own(good):
     assert probe["box"]["max"] == pytest.approx([2.0, 3.0, 2.0], abs=1e-6)
 
 
-def test_modifiers_are_baked_at_render_level(good, tmp_path):
-    d = good[0]
+def test_modifiers_are_baked_at_render_level(tmp_path):
     blend = build_blend("build_contract_scene", tmp_path / "subdiv" / "room.blend", "--subdivision")
     report = bake(blend, tmp_path / "baked", steps=("markers", "scene"))
     gltf = pygltflib.GLTF2().load(str(report.scene_dir / "scene.gltf"))
