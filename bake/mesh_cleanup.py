@@ -1,10 +1,18 @@
 """Mesh cleanup before baking, with pymeshlab: the geometry a bake and the runtime can trust.
 
-Merges coincident vertices, removes duplicate and degenerate (zero-area) triangles and the
-vertices no triangle uses, and orients the triangles of each connected piece coherently. The
+Merges coincident vertices, removes duplicate and degenerate (zero-area) triangles, interior
+walls (see below) and the vertices no triangle uses, and orients the triangles of each
+connected piece coherently. The
 caller carries per-corner data (UVs, normals) and per-triangle data (materials) across with
 `source` and `corners`: output triangle t is input triangle source[t], its corner k is input
 corner corners[t, k].
+
+Interior walls: boxes that share a whole face inside one object (walls modelled as touching
+boxes) leave, once their vertices merge, two coincident triangles of opposite winding on the
+shared face, inside the solid, each of whose edges then has four triangles. Such non-manifold
+edges give Cycles wrong shading normals and AO around them, so each such pair is removed, the
+way a boolean union would: only when every edge of the pair still has other triangles, so a
+sheet made double-sided by a flipped copy (its border edges have no other triangle) stays.
 
 Orientation is defined only across edges that exactly two triangles share; MeshLab's
 re-orientation refuses a mesh with any other edge (boxes that touch, as modelled furniture
@@ -43,6 +51,7 @@ class CleanupReport:
     degenerate_triangles: int
     unreferenced_vertices: int
     flipped_triangles: int
+    interior_triangles: int  # coincident opposite pairs inside touching solids, removed
     area_before: float  # all input triangles
     area_kept: float  # the input triangles that were kept, as they were
     area_after: float  # the same triangles after merging: within 0.1 % of area_kept
@@ -55,6 +64,7 @@ class CleanupReport:
             or self.degenerate_triangles
             or self.unreferenced_vertices
             or self.flipped_triangles
+            or self.interior_triangles
         )
 
     def as_dict(self) -> dict:
@@ -85,6 +95,74 @@ def _half_edges(triangles: np.ndarray, n_vertices: int):
     owner = np.tile(np.arange(len(triangles)), 3)
     order = np.argsort(key, kind="stable")
     return key[order], owner[order], forward[order]
+
+
+def _plane_keys(positions: np.ndarray, triangles: np.ndarray):
+    """Per triangle: unit normal, and a hashable key of its plane (and of the opposite plane)."""
+    p = positions[triangles]
+    n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
+    d = np.einsum("ij,ij->i", n, p[:, 0])
+    q = np.hstack([np.rint(n * 1e3), np.rint(d * 1e4)[:, None]]).astype(np.int64)
+    return n, [tuple(r) for r in q], [tuple(r) for r in -q]
+
+
+def _centroids_inside(centroids: np.ndarray, tris: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """(k,) bool: each centroid (k, 3) lies inside one of the coplanar triangles (m, 3, 3)."""
+    axis = int(np.argmax(np.abs(normal)))  # project onto the plane's dominant axes
+    keep = [i for i in range(3) if i != axis]
+    c, t = centroids[:, keep], tris[:, :, keep]
+    a, b, e = t[:, 0], t[:, 1], t[:, 2]
+    det = (b[:, 0] - a[:, 0]) * (e[:, 1] - a[:, 1]) - (e[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])
+    rel = c[:, None, :] - a[None]
+    u = (rel[..., 0] * (e[:, 1] - a[:, 1]) - (e[:, 0] - a[:, 0]) * rel[..., 1]) / det
+    v = ((b[:, 0] - a[:, 0]) * rel[..., 1] - rel[..., 0] * (b[:, 1] - a[:, 1])) / det
+    eps = 1e-9
+    return ((u >= -eps) & (v >= -eps) & (u + v <= 1 + eps)).any(axis=1)
+
+
+def interior_walls(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """(t,) bool: triangles of faces shared by two touching solids (see the module docstring).
+
+    A triangle is on such a face when its centroid lies on a coplanar triangle facing the
+    other way; a face is removed only when each of its rim edges (used once among the face's
+    own triangles) also has a triangle not on any such face, i.e. the solids' side walls.
+    """
+    t = len(triangles)
+    found = np.zeros(t, bool)
+    if t == 0:
+        return found
+    normals, key, opposite = _plane_keys(positions, triangles)
+    planes: dict[tuple, list[int]] = {}
+    for i, k in enumerate(key):
+        planes.setdefault(k, []).append(i)
+    centroids = positions[triangles].mean(axis=1)
+    for members in planes.values():
+        facing = planes.get(opposite[members[0]])
+        if not facing:
+            continue
+        members = np.asarray(members)
+        found[members] = _centroids_inside(
+            centroids[members], positions[triangles[np.asarray(facing)]], normals[members[0]]
+        )
+    if not found.any():
+        return found
+    edges = np.sort(
+        np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]]), axis=1
+    )
+    _, edge_id = np.unique(edges, axis=0, return_inverse=True)
+    edge_id = edge_id.ravel()
+    owner = np.tile(np.arange(t), 3)
+    others = np.bincount(edge_id, weights=~found[owner])  # triangles not on a shared face
+    plane_id = np.unique(np.asarray(key), axis=0, return_inverse=True)[1].ravel()
+    # Rim edges: used by exactly one found triangle of the same plane and facing.
+    pair = edge_id * (plane_id.max() + 1) + plane_id[owner]
+    uses = np.unique(pair[found[owner]], return_counts=True)
+    rim_pairs = uses[0][uses[1] == 1]
+    rim = found[owner] & np.isin(pair, rim_pairs)
+    open_rim = rim & (others[edge_id] == 0)  # a sheet's border: nothing else holds it
+    sheet_planes = np.unique(plane_id[owner[open_rim]])
+    return found & ~np.isin(plane_id, sheet_planes)
 
 
 def _orientation_flips(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
@@ -140,6 +218,18 @@ def clean_mesh(
     v0, f0 = counts()
     ms.meshing_merge_close_vertices(threshold=pymeshlab.PureValue(merge_distance))
     v1, f1 = counts()  # merging also drops triangles whose corners merged
+    # Interior walls go before duplicate removal, which would keep one copy of a shared face.
+    merged = ms.current_mesh()
+    merged_pos = np.asarray(merged.vertex_matrix(), np.float64)
+    merged_tri = np.asarray(merged.face_matrix(), np.int64)
+    interior = interior_walls(merged_pos, merged_tri)
+    if interior.any():
+        kept = pymeshlab.Mesh(merged_pos, merged_tri[~interior].astype(np.int32))
+        merged_source = merged.face_custom_scalar_attribute_array("source")[~interior]
+        kept.add_face_custom_scalar_attribute(merged_source, "source")
+        ms = pymeshlab.MeshSet()
+        ms.add_mesh(kept)
+    f1 -= int(interior.sum())
     ms.meshing_remove_duplicate_faces()
     _, f2 = counts()
     ms.meshing_remove_null_faces()
@@ -175,6 +265,7 @@ def clean_mesh(
         degenerate_triangles=(f0 - f1) + (f2 - f3),
         unreferenced_vertices=v1 - v4,
         flipped_triangles=int(flipped.sum()),
+        interior_triangles=int(interior.sum()),
         area_before=float(triangle_areas(positions, triangles).sum()),
         area_kept=float(triangle_areas(positions, triangles[source]).sum()),
         area_after=float(triangle_areas(out_pos, out_tri).sum()),

@@ -198,8 +198,9 @@ def clean(objects, merge_distance: float) -> dict[str, dict]:
         if r.changed:
             report(
                 f"{obj.name}: cleanup merged {r.merged_vertices} vertices, removed "
-                f"{r.duplicate_triangles} duplicate and {r.degenerate_triangles} degenerate "
-                f"triangles, flipped {r.flipped_triangles}; area {r.area_before:.4g} m², "
+                f"{r.duplicate_triangles} duplicate, {r.degenerate_triangles} degenerate "
+                f"triangles and {r.interior_triangles} interior-wall triangles, flipped "
+                f"{r.flipped_triangles}; area {r.area_before:.4g} m², "
                 f"kept {r.area_kept:.4g} -> {r.area_after:.4g} m²"
             )
     return log

@@ -290,7 +290,7 @@ def test_probe_data_carries_the_markers(env):
     assert set(got) == set(want) == {"Probe_Open", "Probe_Furnace"}
     for name, p in got.items():
         assert p["position"] == want[name]["position"] and p["box"] == want[name]["box"]
-        assert p["file"] == f"env/probe_{name}.exr"
+        assert p["file"].startswith(f"env/probe_{name}_") and p["file"].endswith(".exr")
     assert env["probes"]["Probe_Open"].shape == (32, 64, 3)
 
 

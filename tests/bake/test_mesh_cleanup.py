@@ -85,17 +85,37 @@ def test_majority_orientation_wins():
     assert _volume(c.positions, c.triangles) == pytest.approx(-1.0)  # the author's choice
 
 
-def test_touching_boxes_are_not_manifold_but_cleaned():
-    """Stacked boxes share a face: merged, the shared square is a duplicate and its edges are
-    non-manifold (MeshLab cannot orient such a mesh whole); each patch is oriented on its own."""
+def _edge_uses(t: np.ndarray) -> np.ndarray:
+    edges = np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1)
+    return np.unique(edges, axis=0, return_counts=True)[1]
+
+
+@pytest.mark.parametrize("other_diagonal", [False, True])
+def test_touching_boxes_lose_their_shared_face(other_diagonal):
+    """Stacked boxes share a face. Merged, its two copies (opposite windings, split along the
+    same or the other diagonal) lie inside the solid and make its edges non-manifold: both go,
+    as in a boolean union, leaving a closed manifold of the 10 outer unit squares and 2 m³."""
     p1, t1 = _box(0.0)
     p2, t2 = _box(1.0)
     p, t = np.vstack([p1, p2]), np.vstack([t1, t2 + 8])
+    if other_diagonal:  # the top box's bottom quad (0, 2, 3, 1) split along 2-1 instead
+        t[12], t[13] = [8 + 0, 8 + 2, 8 + 1], [8 + 2, 8 + 3, 8 + 1]
     t[15] = t[15][::-1]  # top box, one inside-out triangle on its -y side
     c = clean_mesh(p, t)
     assert c.report.merged_vertices == 4
-    assert c.report.duplicate_triangles == 2
+    assert c.report.interior_triangles == 4 and c.report.duplicate_triangles == 0
     assert 15 in set(c.source[c.flipped])
-    area = triangle_areas(c.positions, c.triangles).sum()
-    assert area == pytest.approx(11.0, rel=1e-3)  # 12 faces' area less the duplicate square
+    assert triangle_areas(c.positions, c.triangles).sum() == pytest.approx(10.0, rel=1e-3)
+    assert (_edge_uses(c.triangles) == 2).all(), "edges are not manifold"
+    assert _volume(c.positions, c.triangles) == pytest.approx(2.0, rel=1e-6)
     assert c.report.area_after == pytest.approx(c.report.area_kept, rel=1e-3)
+
+
+def test_double_sided_sheet_stays():
+    """A square and its flipped copy (a sheet made double-sided): nothing holds its border, so
+    it is no wall between solids and both sides stay."""
+    p = np.array([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)], float)
+    t = np.array([[0, 1, 2], [0, 2, 3], [0, 2, 1], [0, 3, 2]])
+    c = clean_mesh(p, t)
+    assert c.report.interior_triangles == 0 and len(c.triangles) >= 2
+    assert triangle_areas(c.positions, c.triangles).sum() >= 1.0 - 1e-9
