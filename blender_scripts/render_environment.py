@@ -25,6 +25,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 import bpy  # noqa: E402
 from job import JobError, main, open_blend, report  # noqa: E402
 from mathutils import Vector  # noqa: E402 - importable only once bpy is loaded
+from sun_disc import disc_irradiance  # noqa: E402
 
 PHYSICAL_SKIES = ("MULTIPLE_SCATTERING", "SINGLE_SCATTERING", "NISHITA")  # best first
 SKY_FIELDS = ("altitude", "air_density", "aerosol_density", "ozone_density", "sun_intensity")
@@ -57,13 +58,17 @@ def resolve_sky(scene, job: dict) -> dict:
     from_blend = blend_sky(scene)
     settings.update(from_blend or {})
     settings["source"] = "blend world" if from_blend else "defaults"
-    if settings.get("strength") is None:
-        settings["strength"] = job["sun"]["strength"] * job["sky_per_sun_irradiance"]
     available = _sky_types()
     if settings["sky_type"] not in available:
         best = next(t for t in PHYSICAL_SKIES if t in available)
         report(f"sky type {settings['sky_type']} is not in this Blender; using {best}")
         settings["sky_type"] = best
+    if settings.get("strength") is None:
+        # Balance sky and sun for this sun's elevation: the disc at strength 1, measured.
+        disc = disc_irradiance(settings, job["sun"])
+        settings["strength"] = job["sun"]["strength"] / disc[0]
+        settings["disc_irradiance"] = disc
+        report(f"sky strength {settings['strength']:.4g}: disc irradiance {disc[0]:.4g} W/m²")
     return settings
 
 

@@ -43,7 +43,12 @@ log = logging.getLogger(__name__)
 NAME = "probes"
 DEPENDS: tuple[str, ...] = ("markers",)
 READS_BLEND = True
-SOURCES = (SCRIPTS / "render_environment.py", SCRIPTS / "job.py", Path(sky_step.__file__))
+SOURCES = (
+    SCRIPTS / "render_environment.py",
+    SCRIPTS / "sun_disc.py",
+    SCRIPTS / "job.py",
+    Path(sky_step.__file__),
+)
 _SAFE = re.compile(r"[^A-Za-z0-9_.-]")
 
 

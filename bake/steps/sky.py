@@ -43,16 +43,10 @@ log = logging.getLogger(__name__)
 NAME = "sky"
 DEPENDS: tuple[str, ...] = ("markers",)
 READS_BLEND = True
-SOURCES = (SCRIPTS / "render_environment.py", SCRIPTS / "job.py")
+SOURCES = (SCRIPTS / "render_environment.py", SCRIPTS / "sun_disc.py", SCRIPTS / "job.py")
 IBL_FILE = "env/sky.exr"
 DISPLAY_FILE = "env/sky_display.exr"
 MAPPING = "equirectangular, glTF axes: u = 0.5 + atan2(z, x)/2pi, v = acos(y)/pi (v = 0 on top)"
-
-# Sky strength per W/m^2 of sun-lamp irradiance, used when the .blend has no sky world: the
-# multiple-scattering sky's own disc delivers 143.5 W/m^2 at strength 1 (measured with Cycles
-# for blender_scripts/build_cabin.py, sun 24 deg up), so strength = sun strength / 143.5 makes
-# the sky and the lamp belong to the same sun.
-SKY_PER_SUN_IRRADIANCE = 1.0 / 143.5
 
 
 @dataclass(frozen=True)
@@ -60,7 +54,9 @@ class SkyModel:
     """The physical sky used when the .blend world has none (its own settings win otherwise)."""
 
     sky_type: str = "MULTIPLE_SCATTERING"  # falls back to the best physical type Blender has
-    strength: float | None = None  # None: sun strength * SKY_PER_SUN_IRRADIANCE
+    # None: sun strength / the irradiance of this sky's own disc at strength 1, measured with
+    # Cycles for the sun's elevation (blender_scripts/sun_disc.py), so sky and lamp balance.
+    strength: float | None = None
     altitude: float = 10.0  # m above the sea
     air_density: float = 1.0
     aerosol_density: float = 1.0
@@ -183,7 +179,6 @@ def base_job(ctx: StepContext, mode: str, sky: SkyModel, sea: SeaSurface) -> dic
         "blend": str(ctx.blend),
         "sun": sun_job(markers, ctx.blend),
         "sky_defaults": asdict(sky),
-        "sky_per_sun_irradiance": SKY_PER_SUN_IRRADIANCE,
         "sea": sea_job(markers, sea),
     }
 
@@ -248,6 +243,7 @@ def run(ctx: StepContext, options: Options) -> dict:
         "sky_type": sky["sky_type"],
         "sky_source": sky["source"],
         "sky_strength": sky["strength"],
+        "sky_disc_irradiance": sky.get("disc_irradiance"),  # measured when strength was not given
         "altitude": sky["altitude"],
         "sun_elevation_deg": math.degrees(sun["elevation"]),
         # Blender's sky rotation: from glTF -Z (Blender +Y) toward +X, seen from above.

@@ -304,14 +304,15 @@ def test_a_scene_without_probes_gets_an_empty_list(tmp_path):
 
 def test_a_blend_without_a_sky_world_gets_the_default_sky(test_blend, tmp_path):
     """tests/fixtures/build_test_scene.py has no world and no probes: the sky falls back to
-    SkyModel with strength = sun strength (3 W/m^2) / 143.5, and the probe list is empty."""
+    SkyModel with strength = sun strength (3 W/m^2) / the irradiance its disc measured (see
+    tests/bake/test_sky_balance.py), and the probe list is empty."""
     data = markers_step.run(StepContext(test_blend, "test", tmp_path / "m", {}), None)
     deps = {"markers": StepResult("markers", "-", tmp_path / "m", {}, data, {})}
     opt = replace(sky_step.PROFILES["preview"], width=32, samples=2, display=False)
     (tmp_path / "sky").mkdir()
     sky = sky_step.run(StepContext(test_blend, "test", tmp_path / "sky", deps), opt)
     assert sky["sky_source"] == "defaults" and sky["sky_type"] == "MULTIPLE_SCATTERING"
-    assert sky["sky_strength"] == pytest.approx(3.0 / 143.5, rel=1e-6)
+    assert sky["sky_strength"] * sky["sky_disc_irradiance"][0] == pytest.approx(3.0, rel=1e-6)
     assert sky["display_file"] is None and not (tmp_path / "sky" / sky_step.DISPLAY_FILE).exists()
     assert read(tmp_path / "sky" / sky["file"]).shape == (16, 32, 3)
     popt = replace(probes_step.PROFILES["preview"], width=32, samples=2)
