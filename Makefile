@@ -33,8 +33,9 @@ $(VALIDATOR):
 
 setup: $(BIN)/.installed ## create .venv (Python 3.11) and install; quick when nothing changed
 
-scene: setup ## rebuild assets_src/cabin.blend from blender_scripts/build_cabin.py
+scene: setup ## rebuild assets_src/cabin.blend and gallery.blend from blender_scripts/build_*.py
 	$(BIN)/python blender_scripts/build_cabin.py assets_src/cabin.blend
+	$(BIN)/python blender_scripts/build_gallery.py assets_src/gallery.blend
 
 bake: setup ## bake every assets_src/*.blend into baked/<scene>/ (PROFILE=final|preview)
 	@for blend in $(SCENES); do $(BIN)/seacabin-bake $$blend --profile $(PROFILE); done

@@ -108,7 +108,7 @@ def _plane_keys(positions: np.ndarray, triangles: np.ndarray):
 
 
 def _centroids_inside(centroids: np.ndarray, tris: np.ndarray, normal: np.ndarray) -> np.ndarray:
-    """(k,) bool: each centroid (k, 3) lies inside one of the coplanar triangles (m, 3, 3)."""
+    """(k,) bool: each point (k, 3) lies inside (or on) one of the coplanar triangles (m, 3, 3)."""
     axis = int(np.argmax(np.abs(normal)))  # project onto the plane's dominant axes
     keep = [i for i in range(3) if i != axis]
     c, t = centroids[:, keep], tris[:, :, keep]
@@ -117,15 +117,15 @@ def _centroids_inside(centroids: np.ndarray, tris: np.ndarray, normal: np.ndarra
     rel = c[:, None, :] - a[None]
     u = (rel[..., 0] * (e[:, 1] - a[:, 1]) - (e[:, 0] - a[:, 0]) * rel[..., 1]) / det
     v = ((b[:, 0] - a[:, 0]) * rel[..., 1] - rel[..., 0] * (b[:, 1] - a[:, 1])) / det
-    eps = 1e-9
+    eps = 1e-7
     return ((u >= -eps) & (v >= -eps) & (u + v <= 1 + eps)).any(axis=1)
 
 
 def interior_walls(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """(t,) bool: triangles of faces shared by two touching solids (see the module docstring).
 
-    A triangle is on such a face when its centroid lies on a coplanar triangle facing the
-    other way; a face is removed only when each of its rim edges (used once among the face's
+    A triangle is on such a face when its centroid and its corners lie on coplanar triangles
+    facing the other way; a face is removed only when each of its rim edges (used once among the face's
     own triangles) also has a triangle not on any such face, i.e. the solids' side walls.
     """
     t = len(triangles)
@@ -142,9 +142,14 @@ def interior_walls(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
         if not facing:
             continue
         members = np.asarray(members)
-        found[members] = _centroids_inside(
-            centroids[members], positions[triangles[np.asarray(facing)]], normals[members[0]]
-        )
+        other = positions[triangles[np.asarray(facing)]]
+        # Covered whole: the centroid and all three corners lie on the facing triangles (a
+        # face that a smaller box touches only in part keeps its triangles).
+        covered = _centroids_inside(centroids[members], other, normals[members[0]])
+        for corner in range(3):
+            corners = positions[triangles[members, corner]]
+            covered &= _centroids_inside(corners, other, normals[members[0]])
+        found[members] = covered
     if not found.any():
         return found
     edges = np.sort(
@@ -229,7 +234,7 @@ def clean_mesh(
         kept.add_face_custom_scalar_attribute(merged_source, "source")
         ms = pymeshlab.MeshSet()
         ms.add_mesh(kept)
-    f1 -= int(interior.sum())
+    walls = int(interior.sum())
     ms.meshing_remove_duplicate_faces()
     _, f2 = counts()
     ms.meshing_remove_null_faces()
@@ -261,7 +266,7 @@ def clean_mesh(
         triangles_before=f0,
         triangles_after=len(out_tri),
         merged_vertices=v0 - v1,
-        duplicate_triangles=f1 - f2,
+        duplicate_triangles=f1 - walls - f2,
         degenerate_triangles=(f0 - f1) + (f2 - f3),
         unreferenced_vertices=v1 - v4,
         flipped_triangles=int(flipped.sum()),

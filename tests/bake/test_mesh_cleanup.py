@@ -119,3 +119,18 @@ def test_double_sided_sheet_stays():
     c = clean_mesh(p, t)
     assert c.report.interior_triangles == 0 and len(c.triangles) >= 2
     assert triangle_areas(c.positions, c.triangles).sum() >= 1.0 - 1e-9
+
+
+def test_face_touched_in_part_stays():
+    """A small box against the middle of a big box's face: the small box's face is covered
+    whole and goes; the big face is covered only in part and stays, so nothing opens."""
+    big_p, big_t = _box(0.0)
+    big_p = big_p * [4.0, 4.0, 1.0]  # 4 x 4 x 1, top face at z = 1
+    small_p, small_t = _box(1.0)
+    small_p = small_p * [1.0, 1.0, 1.0] + [1.5, 1.5, 0.0]  # on top, in the middle
+    p, t = np.vstack([big_p, small_p]), np.vstack([big_t, small_t + 8])
+    c = clean_mesh(p, t)
+    assert c.report.interior_triangles == 2
+    assert triangle_areas(c.positions, c.triangles).sum() == pytest.approx(
+        2 * 16 + 4 * 4 + 5 * 1, rel=1e-6
+    )

@@ -1,0 +1,138 @@
+"""The second scene, assets_src/gallery.blend (not the cabin), baked with the preview profile
+by every test run, so that the bake and the runtime stay general: touching-block walls, image
+textures, a normal map, gold, a mirror, a spot lamp, a 55° sun and a sea 12 m down a cliff.
+
+Checks, each from the scene's own construction (blender_scripts/build_gallery.py), projected
+with numpy through the preset's camera, independent of the renderer's code:
+- every preset renders a real picture (as for the cabin: colours, contrast, no NaN);
+- the painting reads the right way round: its red sun (image u 0.78, 0.22 from the top) lands
+  on a red pixel, and where a mirrored or flipped bake would put it there is no red;
+- the sun comes in where the sun marker points: the floor point reached by the sun ray
+  through the window centre is lit, a floor point the wall hides from the sun is not.
+SEACABIN_TEST_GALLERY=<baked/gallery> reuses a baked set.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from runtime.bakeset import BakedSet
+from runtime.frame import Settings
+from runtime.headless import OffscreenOutput, render_image
+from runtime.renderer import Renderer, camera_from_preset
+from runtime.scene import Scene
+
+ROOT = Path(__file__).resolve().parents[2]
+SIZE = (480, 270)
+PRESETS = ["entrance", "window", "painting", "mirror"]
+# From build_gallery.py (Blender axes): the canvas on the east wall, the sun.
+CANVAS = {"x": 3.0 - 0.012, "cy": 0.0, "cz": 1.6, "w": 1.6, "h": 1.2}
+SUN_ELEVATION, SUN_ROTATION = math.radians(55.0), math.radians(20.0)
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def baked_gallery(tmp_path_factory) -> Path:
+    from bake.pipeline import bake
+
+    if os.environ.get("SEACABIN_TEST_GALLERY"):
+        return Path(os.environ["SEACABIN_TEST_GALLERY"])
+    root = tmp_path_factory.mktemp("baked_gallery")
+    bake(ROOT / "assets_src" / "gallery.blend", root, profile="preview")
+    return root / "gallery"
+
+
+@pytest.fixture(scope="module")
+def gallery(baked_gallery, _session_ctx):
+    scene = Scene(_session_ctx, BakedSet(baked_gallery))
+    return scene, Renderer(_session_ctx, scene, SIZE), OffscreenOutput(_session_ctx, SIZE)
+
+
+def _render(gallery, preset: str, out: Path | None = None) -> tuple[np.ndarray, object]:
+    scene, renderer, output = gallery
+    camera = camera_from_preset(scene.camera_preset(preset), SIZE[0] / SIZE[1])
+    image = render_image(renderer, output, camera, Settings())
+    if out is not None:
+        from PIL import Image
+
+        Image.fromarray(image).save(out)
+    return image, camera
+
+
+def _pixel(camera, blender_point) -> tuple[int, int]:
+    """Row and column of a Blender-axes world point in the image (numpy pinhole projection)."""
+    x, y, z = blender_point
+    clip = np.asarray(camera.proj) @ np.asarray(camera.view) @ np.array([x, z, -y, 1.0])
+    assert clip[3] > 0, "the point is behind the camera"
+    ndc = clip[:3] / clip[3]
+    col = int((ndc[0] + 1) / 2 * SIZE[0])
+    row = int((1 - ndc[1]) / 2 * SIZE[1])
+    assert 0 <= col < SIZE[0] and 0 <= row < SIZE[1], "the point is outside the picture"
+    return row, col
+
+
+def test_gallery_has_what_the_scene_promises(gallery, baked_gallery):
+    scene, _, _ = gallery
+    assert list(scene.cameras) == PRESETS
+    assert scene.mirrors and scene.lamps
+    bakeset = BakedSet(baked_gallery)
+    assert bakeset.step("ocean")["file"], "the gallery has a sea marker: it must have a sea"
+    assert bakeset.step("ocean")["level"] == pytest.approx(-12.0)
+    walls = bakeset.step("scene")["meshes"]["Walls"]["cleanup"]
+    assert walls["interior_triangles"] > 0, "the touching blocks' shared faces were not removed"
+
+
+@pytest.mark.parametrize("preset", PRESETS)
+def test_every_gallery_preset_renders_a_real_picture(gallery, preset, gl_ctx, tmp_path):
+    image, _ = _render(gallery, preset, tmp_path / f"{preset}.png")
+    hdr = np.frombuffer(gallery[1].target.color.read(), np.float16)
+    assert np.isfinite(hdr).all(), "NaN or Inf in the HDR frame"
+    lum = (image.astype(np.float64) / 255) @ [0.2126, 0.7152, 0.0722]
+    colours = len(np.unique(image.reshape(-1, 3), axis=0))
+    assert colours >= 2000, f"{preset}: only {colours} distinct colours"
+    assert lum.std() > 0.03, f"{preset}: luminance std {lum.std():.3f}"
+    assert 0.02 < lum.mean() < 0.9, f"{preset}: mean luminance {lum.mean():.3f}"
+
+
+def _canvas_point(u: float, v_from_top: float) -> tuple[float, float, float]:
+    """Blender point of image coordinate (u, v from the top) on the canvas; u runs from the
+    +Y edge (the viewer's left, facing the east wall) to the -Y edge."""
+    c = CANVAS
+    return (c["x"], c["cy"] + c["w"] / 2 - u * c["w"], c["cz"] + c["h"] / 2 - v_from_top * c["h"])
+
+
+def _redness(image, row, col) -> float:
+    patch = image[row - 1 : row + 2, col - 1 : col + 2].reshape(-1, 3).astype(np.float64)
+    r, g, b = patch.mean(axis=0)
+    return r / max(1.0, g, b)
+
+
+def test_painting_reads_the_right_way_round(gallery, gl_ctx, tmp_path):
+    image, camera = _render(gallery, "painting", tmp_path / "painting.png")
+    right = _redness(image, *_pixel(camera, _canvas_point(0.78, 0.22)))
+    assert right > 2.5, f"no red sun where the image has it (r/max(g, b) = {right:.2f})"
+    for u, v in ((0.22, 0.22), (0.78, 0.78), (0.22, 0.78)):  # mirrored, flipped, rotated
+        assert _redness(image, *_pixel(camera, _canvas_point(u, v))) < 1.5, (u, v)
+
+
+def test_sun_enters_where_the_sun_marker_points(gallery, gl_ctx, tmp_path):
+    image, camera = _render(gallery, "entrance", tmp_path / "entrance.png")
+    toward = np.array(
+        [
+            math.cos(SUN_ELEVATION) * math.sin(SUN_ROTATION),
+            math.cos(SUN_ELEVATION) * math.cos(SUN_ROTATION),
+            math.sin(SUN_ELEVATION),
+        ]
+    )
+    window_centre = np.array([0.0, 2.6, 1.6])  # the middle of the opening in the +Y wall
+    lit = window_centre - toward * (window_centre[2] / toward[2])  # down the sun ray to z = 0
+    shaded = lit + np.array([2.2, 0.0, 0.0])  # behind the east pier, out of the sun
+    lum = (image.astype(np.float64) / 255) @ [0.2126, 0.7152, 0.0722]
+    lit_lum = lum[_pixel(camera, lit)]
+    shaded_lum = lum[_pixel(camera, shaded)]
+    assert lit_lum > 3 * shaded_lum, f"sunlit floor {lit_lum:.3f} vs shaded {shaded_lum:.3f}"
