@@ -125,8 +125,8 @@ def interior_walls(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """(t,) bool: triangles of faces shared by two touching solids (see the module docstring).
 
     A triangle is on such a face when its centroid and its corners lie on coplanar triangles
-    facing the other way; a face is removed only when each of its rim edges (used once among the face's
-    own triangles) also has a triangle not on any such face, i.e. the solids' side walls.
+    facing the other way; a face is removed only when each of its rim edges (used once among
+    the face's own triangles) also has a triangle not on any such face: the solids' sides.
     """
     t = len(triangles)
     found = np.zeros(t, bool)
