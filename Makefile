@@ -14,10 +14,10 @@ PROFILE ?= preview
 SIZE ?= 1280x720
 CAMERA ?= interior
 
-.PHONY: help setup scene bake run render test bench lint fuzz clean
+.PHONY: help setup scene bake run render test test-shuffled bench lint fuzz clean
 
 help: ## list the targets
-	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-8s %s\n", $$1, $$2}'
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-14s %s\n", $$1, $$2}'
 
 $(BIN)/.installed: pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -48,6 +48,10 @@ render: bake ## render docs/cabin.png headless (CAMERA=interior SIZE=1280x720)
 test: setup $(VALIDATOR) ## run the test suite (pytest; bakes small fixtures with the preview profile)
 	$(BIN)/pytest -q
 
+test-shuffled: setup $(VALIDATOR) ## the suite in reverse, then in a random order (RANDOM_SEED=N to replay)
+	$(BIN)/pytest -q --reverse
+	$(BIN)/pytest -q --random-order-bucket=global $(if $(RANDOM_SEED),--random-order-seed=$(RANDOM_SEED))
+
 bench: setup ## run the benchmarks; prints a table and writes bench/results.json
 	$(BIN)/python -m bench
 
@@ -59,5 +63,5 @@ lint: setup ## ruff lint and format check
 	$(BIN)/ruff format --check .
 
 clean: ## remove baked output, caches and the venv
-	rm -rf baked out screenshots .pytest_cache .ruff_cache $(VENV)
+	rm -rf baked out screenshots .pytest_cache .ruff_cache .hypothesis $(VENV)
 	find . -name __pycache__ -type d -prune -exec rm -rf {} +

@@ -44,6 +44,16 @@ def _tool(name: str, argv: list[str]) -> int:
     return getattr(commands, TOOLS[name])(argv)
 
 
+def _log_handler(console: Console) -> logging.Handler:
+    """Rich on a terminal; elsewhere (a pipe, a log file, CI) plain lines that are never
+    wrapped, so a path or an error stays on one line."""
+    if console.is_terminal:
+        return RichHandler(console=console, show_time=False, show_path=False)
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("%(levelname)s %(message)s"))
+    return handler
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if argv and argv[0] in TOOLS:
@@ -57,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(
         level=logging.DEBUG if args.verbose else logging.INFO,
         format="%(message)s",
-        handlers=[RichHandler(console=console, show_time=False, show_path=False)],
+        handlers=[_log_handler(console)],
     )
     columns = (
         TextColumn("{task.description:>10}"),
@@ -104,6 +114,7 @@ def main(argv: list[str] | None = None) -> int:
         f"ran {', '.join(ran) if ran else 'no step'}",
         markup=False,
         highlight=False,
+        soft_wrap=True,  # one line, however long the path: logs and scripts read it
     )
     return 0
 

@@ -9,7 +9,12 @@ The overlap test is hand-written (no installed library offers a bulk 2D triangle
 triangles are bucketed into a uniform grid over their bounding boxes, and candidate pairs that
 share a cell are tested with the separating axis theorem (two convex polygons are disjoint iff
 their projections onto some edge normal of either one are disjoint; Gottschalk et al. 1996).
-Triangles that only share an edge or a vertex touch with zero penetration and do not count.
+
+What "overlap" means is the bake's own question: two triangles overlap when they would write the
+same texel at the bake's resolution, i.e. some texel centre ((i + 0.5) / resolution) lies strictly
+inside both. The SAT only finds pairs whose interiors meet; those are then settled by testing the
+texel centres they share. Triangles that only share an edge or a vertex never overlap, and a
+sliver crossing its neighbour between texel centres harms no texel and does not count either.
 """
 
 from __future__ import annotations
@@ -23,11 +28,10 @@ import xatlas
 
 log = logging.getLogger(__name__)
 
-# Penetration (in UV units) below which two triangles merely touch: 1/40 of a texel at 1024².
-TOUCH_TOLERANCE = 2.5e-5
 # A UV triangle smaller than this (in UV units²) gets no texel centre at 4096²: degenerate.
 DEGENERATE_AREA = 1e-10
 _PAIR_CHUNK = 1 << 20
+_TEXEL_CHUNK = 1 << 22
 
 
 @dataclass(frozen=True)
@@ -99,8 +103,8 @@ def _candidate_pairs(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return np.unique(pairs, axis=0)
 
 
-def _sat_overlap(ta: np.ndarray, tb: np.ndarray, tol: float) -> np.ndarray:
-    """(k,) bool: triangles ta[k], tb[k] (k, 3, 2) penetrate by more than `tol` on every axis."""
+def _sat_overlap(ta: np.ndarray, tb: np.ndarray) -> np.ndarray:
+    """(k,) bool: the interiors of triangles ta[k], tb[k] (k, 3, 2) meet (penetrate on all axes)."""
     edges = np.concatenate([np.roll(ta, -1, axis=1) - ta, np.roll(tb, -1, axis=1) - tb], axis=1)
     axes = np.stack([-edges[..., 1], edges[..., 0]], axis=-1)  # (k, 6, 2) edge normals
     length = np.linalg.norm(axes, axis=-1, keepdims=True)
@@ -109,29 +113,77 @@ def _sat_overlap(ta: np.ndarray, tb: np.ndarray, tol: float) -> np.ndarray:
     pb = np.einsum("kvd,kad->kav", tb, axes)
     depth = np.minimum(pa.max(-1), pb.max(-1)) - np.maximum(pa.min(-1), pb.min(-1))
     depth = np.where(length[..., 0] > 0, depth, np.inf)  # a zero-length edge gives no axis
-    return (depth > tol).all(axis=1)
+    return (depth > 0).all(axis=1)
 
 
-def find_overlaps(tri_uv: np.ndarray, tol: float = TOUCH_TOLERANCE) -> np.ndarray:
-    """Pairs (i, j), i < j, of UV triangles (n, 3, 2) whose interiors overlap; (k, 2) int64."""
+def _strictly_inside(tri: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """(m,) bool: points (m, 2) strictly inside triangles tri (m, 3, 2), either winding."""
+    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
+
+    def edge(p, q):  # > 0 left of p->q
+        return (q[:, 0] - p[:, 0]) * (points[:, 1] - p[:, 1]) - (q[:, 1] - p[:, 1]) * (
+            points[:, 0] - p[:, 0]
+        )
+
+    e0, e1, e2 = edge(a, b), edge(b, c), edge(c, a)
+    return ((e0 > 0) & (e1 > 0) & (e2 > 0)) | ((e0 < 0) & (e1 < 0) & (e2 < 0))
+
+
+def _texel_spans(ta: np.ndarray, tb: np.ndarray, resolution: int):
+    """First texel index (k, 2) and span (k, 2) of the image's texel centres ((i + 0.5) /
+    resolution, 0 <= i < resolution) inside the intersection of the triangles' bounding boxes."""
+    lo = np.maximum(ta.min(axis=1), tb.min(axis=1))
+    hi = np.minimum(ta.max(axis=1), tb.max(axis=1))
+    first = np.maximum(np.ceil(lo * resolution - 0.5), 0).astype(np.int64)
+    last = np.minimum(np.floor(hi * resolution - 0.5), resolution - 1).astype(np.int64)
+    return first, np.maximum(last - first + 1, 0)
+
+
+def _share_a_texel(
+    ta: np.ndarray, tb: np.ndarray, first: np.ndarray, span: np.ndarray, resolution: int
+) -> np.ndarray:
+    """(k,) bool: some texel centre in the span lies strictly inside both ta[k] and tb[k]."""
+    count = span[:, 0] * span[:, 1]
+    pair = np.repeat(np.arange(len(ta)), count)
+    k = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+    width = span[pair, 0]
+    ix = first[pair, 0] + k % np.maximum(width, 1)
+    iy = first[pair, 1] + k // np.maximum(width, 1)
+    centres = (np.stack([ix, iy], axis=1) + 0.5) / resolution
+    both = _strictly_inside(ta[pair], centres) & _strictly_inside(tb[pair], centres)
+    return np.bincount(pair[both], minlength=len(ta)) > 0
+
+
+def find_overlaps(tri_uv: np.ndarray, resolution: int) -> np.ndarray:
+    """Pairs (i, j), i < j, of UV triangles (n, 3, 2) that would write a common texel in a
+    `resolution`² bake; (k, 2) int64."""
     tri_uv = np.asarray(tri_uv, np.float64)
     lo, hi = tri_uv.min(axis=1), tri_uv.max(axis=1)
     pairs = _candidate_pairs(lo, hi)
     found = []
     for s in range(0, len(pairs), _PAIR_CHUNK):
         p = pairs[s : s + _PAIR_CHUNK]
-        boxes = (np.minimum(hi[p[:, 0]], hi[p[:, 1]]) - np.maximum(lo[p[:, 0]], lo[p[:, 1]])) > tol
+        boxes = (np.minimum(hi[p[:, 0]], hi[p[:, 1]]) - np.maximum(lo[p[:, 0]], lo[p[:, 1]])) > 0
         p = p[boxes.all(axis=1)]
-        found.append(p[_sat_overlap(tri_uv[p[:, 0]], tri_uv[p[:, 1]], tol)])
+        p = p[_sat_overlap(tri_uv[p[:, 0]], tri_uv[p[:, 1]])]
+        first, span = _texel_spans(tri_uv[p[:, 0]], tri_uv[p[:, 1]], resolution)
+        # Test the shared texel centres in batches of about _TEXEL_CHUNK (bounds memory).
+        batch = np.cumsum(span[:, 0] * span[:, 1]) // _TEXEL_CHUNK
+        for b in np.unique(batch):
+            m = batch == b
+            q = p[m]
+            hit = _share_a_texel(tri_uv[q[:, 0]], tri_uv[q[:, 1]], first[m], span[m], resolution)
+            found.append(q[hit])
     return np.concatenate(found) if found else np.empty((0, 2), np.int64)
 
 
 def check_uvs(
     tri_uv: np.ndarray | None,
+    resolution: int,
     groups: np.ndarray | None = None,
     areas: np.ndarray | None = None,
 ) -> UVCheck:
-    """Check per-corner UVs (n, 3, 2) for baking. None means no UV map.
+    """Check per-corner UVs (n, 3, 2) for a `resolution`² bake. None means no UV map.
 
     groups (n,): only triangles of the same group (material: each bakes into its own image)
     can overlap each other. areas (n,): surface areas; with them a UV triangle is degenerate
@@ -154,7 +206,7 @@ def check_uvs(
     group_of = np.zeros(n, np.int64) if groups is None else np.asarray(groups)
     for g in np.unique(group_of[live]):
         members = live[group_of[live] == g]
-        pairs = find_overlaps(tri_uv[members])
+        pairs = find_overlaps(tri_uv[members], resolution)
         hit[members[pairs.ravel()]] = True
     return UVCheck(n, False, outside, int(degenerate.sum()), int(hit.sum()))
 

@@ -245,7 +245,7 @@ def lay_out(objects, resolution: int, padding: int) -> dict[str, dict]:
             world = _world_positions(obj, a.positions)
             area = triangle_areas(world, a.triangles[tris])
             uv = a.uvs[a.render_uv][tris] if a.render_uv else None
-            check = check_uvs(uv, areas=area)
+            check = check_uvs(uv, resolution, areas=area)
             if check.ok:
                 entry = {"uv": "kept"}
             else:

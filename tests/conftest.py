@@ -2,35 +2,48 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+# Property tests: in CI the same examples on every run and no example database, so nothing a
+# checkout holds (.hypothesis/) can change a result; locally new examples each run, and a
+# failing one is replayed from the database until it is fixed.
+settings.register_profile("ci", derandomize=True, database=None, print_blob=True)
+settings.register_profile("dev")
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.get("CI") else "dev"))
 
 ROOT = Path(__file__).resolve().parent.parent
 FIXTURES = Path(__file__).resolve().parent / "fixtures"
 
 
-@pytest.fixture(scope="session")
-def _session_ctx():
+@pytest.fixture(scope="module")
+def module_ctx():
+    """A headless context of the test module's own: no GL object or state of another module
+    (or of an in-process bake, which makes and releases contexts of its own) can reach it.
+
+    moderngl issues every call on whichever context is current, so a fixture that creates GL
+    objects on it must make it current first (`module_ctx.__enter__()`); creating it does.
+    """
     from runtime.gl import create_headless_context
 
     ctx = create_headless_context()
-    ctx.sentinel_fbo = ctx.simple_framebuffer((4, 4))  # bound between tests, never released
+    ctx.sentinel_fbo = ctx.simple_framebuffer((4, 4))  # bound between tests
     yield ctx
     ctx.release()
 
 
 @pytest.fixture
-def gl_ctx(_session_ctx):
-    """The shared headless context; the test fails if it leaves a GL error behind."""
+def gl_ctx(module_ctx):
+    """The module's headless context, current; the test fails if it leaves a GL error behind."""
     import moderngl
 
-    ctx = _session_ctx
-    # A bake run in-process (fixtures do) creates and releases its own contexts, which leaves
-    # none current: make the shared one current again.
-    ctx.__enter__()
+    ctx = module_ctx
+    ctx.__enter__()  # current again after anything that ran before (a bake, another context)
     before = ctx.error  # reading the error also clears it
     assert before == "GL_NO_ERROR", f"an OpenGL error was pending before the test: {before}"
     # A test may have released the framebuffer it left bound; start each test on a live one.

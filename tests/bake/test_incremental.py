@@ -54,14 +54,21 @@ def test_cli_says_ran_no_step(first):
     """The CLI bakes the registered steps: its first call on the same cache may run those that
     this module's bakes left out; its second call must run none and say so."""
     d, blend = first[:2]
-    cmd = [sys.executable, "-m", "bake.cli", str(blend), "--out", str(d / "baked")]
-    cmd += ["--profile", "preview"]
-    runs = [
-        subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600) for _ in range(2)
-    ]
-    assert runs[0].returncode == 0, runs[0].stderr[-2000:]
-    assert runs[1].returncode == 0, runs[1].stderr[-2000:]
-    assert "ran no step" in runs[1].stdout + runs[1].stderr
+    cmd = [sys.executable, "-m", "bake.cli", str(blend), "--profile", "preview", "--out"]
+    first_run = subprocess.run(
+        [*cmd, str(d / "baked")], cwd=ROOT, capture_output=True, text=True, timeout=600
+    )
+    assert first_run.returncode == 0, first_run.stderr[-2000:]
+    # The same baked root through a long path: the last line must still be one unwrapped line
+    # (output is not a terminal here), whatever the path's length.
+    long_root = d / ("a-long-folder-name-" * 6 + "baked")
+    long_root.symlink_to(d / "baked", target_is_directory=True)
+    again = subprocess.run(
+        [*cmd, str(long_root)], cwd=ROOT, capture_output=True, text=True, timeout=600
+    )
+    assert again.returncode == 0, again.stderr[-2000:]
+    lines = (again.stdout + again.stderr).strip().splitlines()
+    assert lines[-1] == f"{long_root / blend.stem}: unchanged; ran no step"
 
 
 def test_changed_material_reruns_only_its_dependents(first, tmp_path):

@@ -1,16 +1,18 @@
 """UV checks and xatlas layouts.
 
-Independent computation: the overlap of two triangles is decided here by clipping one against
-the other (Sutherland-Hodgman) and measuring the area of what is left; the code under test uses
-the separating axis theorem with a grid of buckets. Both must agree on every pair whose overlap
-area is clearly zero or clearly positive (pairs within 1e-7 of touching are left out).
+Overlap means what it means to a bake: two triangles that would write the same texel, i.e. a
+texel centre ((i + 0.5) / resolution) strictly inside both. Independent computation: here every
+triangle is rasterized over the whole texel grid on its own (barycentric coordinates of every
+texel centre) and two triangles overlap iff their texel sets meet; the code under test uses a
+grid of buckets, the separating axis theorem and only the texels the pair's boxes share. Both
+must agree on every pair, exactly. Clipping (Sutherland-Hodgman) checks the hand-made cases.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from bake.uv_layout import check_uvs, find_overlaps, new_layout, pack_layouts
@@ -55,23 +57,33 @@ def _intersect(a, b, p, q):
     return a + t * d1
 
 
-def _brute_pairs(tris: np.ndarray) -> tuple[set, set]:
-    """Pairs that clearly overlap, and pairs too close to call."""
-    clear, unsure = set(), set()
-    for i in range(len(tris)):
-        for j in range(i + 1, len(tris)):
-            area = _clip_area(tris[i], tris[j])
-            if area > 1e-7:
-                clear.add((i, j))
-            elif area > 0:
-                unsure.add((i, j))
-    return clear, unsure
+RESOLUTION = 256
+
+
+def _texels_written(tri: np.ndarray, resolution: int) -> np.ndarray:
+    """(resolution², ) bool: the texel centres strictly inside triangle tri (3, 2)."""
+    centres = np.stack(np.meshgrid(np.arange(resolution), np.arange(resolution)), -1) + 0.5
+    x = centres.reshape(-1, 2) / resolution
+    (x0, y0), (x1, y1), (x2, y2) = tri
+    det = (y1 - y2) * (x0 - x2) + (x2 - x1) * (y0 - y2)
+    if det == 0:
+        return np.zeros(len(x), bool)
+    l0 = ((y1 - y2) * (x[:, 0] - x2) + (x2 - x1) * (x[:, 1] - y2)) / det
+    l1 = ((y2 - y0) * (x[:, 0] - x2) + (x0 - x2) * (x[:, 1] - y2)) / det
+    return (l0 > 0) & (l1 > 0) & (1 - l0 - l1 > 0)
+
+
+def _brute_pairs(tris: np.ndarray, resolution: int) -> set:
+    """Pairs of triangles that write at least one common texel."""
+    written = np.array([_texels_written(t, resolution) for t in tris])
+    shared = written.astype(np.int32) @ written.T.astype(np.int32)
+    return {(i, j) for i, j in zip(*np.nonzero(np.triu(shared, 1)), strict=True)}
 
 
 def test_shared_edge_is_not_overlap():
     quad = np.array([[[0, 0], [1, 0], [0, 1]], [[1, 0], [1, 1], [0, 1]]], float)
-    assert len(find_overlaps(quad)) == 0
-    assert check_uvs(quad).ok
+    assert len(find_overlaps(quad, RESOLUTION)) == 0
+    assert check_uvs(quad, RESOLUTION).ok
 
 
 def test_contained_and_crossing_triangles_overlap():
@@ -80,31 +92,44 @@ def test_contained_and_crossing_triangles_overlap():
     star = [[0.5, -0.1], [0.9, 0.6], [0.1, 0.6]]  # crosses `big`
     tris = np.array([big, inner, star], float)
     assert _clip_area(tris[1], tris[2]) == 0.0  # inner and star are apart
-    assert {tuple(p) for p in find_overlaps(tris)} == {(0, 1), (0, 2)}
+    assert {tuple(p) for p in find_overlaps(tris, RESOLUTION)} == {(0, 1), (0, 2)}
+
+
+def test_sliver_between_texel_centres_is_not_overlap():
+    """A sliver that crosses its neighbour between texel centres writes no texel of it."""
+    half = 0.5 / RESOLUTION  # texel centres lie at odd multiples of `half`
+    big = np.array([[0.0, 0.0], [0.5, 0.0], [0.0, 0.5]])
+    sliver = np.array([[0.1, 4 * half - 1e-4], [0.3, 4 * half - 1e-4], [0.2, 4 * half + 1e-4]])
+    assert _clip_area(big, sliver) > 0  # their interiors do meet ...
+    assert len(find_overlaps(np.array([big, sliver]), RESOLUTION)) == 0  # ... on no texel
+    covering = sliver + [0, half + 5e-5]  # now it covers texel centres at y = 5 half
+    assert {tuple(p) for p in find_overlaps(np.array([big, covering]), RESOLUTION)} == {(0, 1)}
+    # A centre exactly on an edge is inside neither triangle (the same rule as for shared edges).
+    on_edge = np.array([[0.1, half], [0.3, half], [0.2, half + 1e-4]])
+    assert len(find_overlaps(np.array([big, on_edge]), RESOLUTION)) == 0
 
 
 @settings(max_examples=40, deadline=None)
 @given(st.integers(0, 2**32 - 1))
-def test_grid_sat_matches_clipping(seed):
+@example(seed=223179534)  # a 7e-7 sliver overlapping its neighbour by 3.5e-7
+def test_grid_sat_matches_rasterization(seed):
     rng = np.random.default_rng(seed)
     centres = rng.random((60, 1, 2))
     tris = centres + rng.normal(0, 0.06, (60, 3, 2))
-    clear, unsure = _brute_pairs(tris)
-    found = {tuple(p) for p in find_overlaps(tris)}
-    assert clear <= found
-    assert found - clear <= unsure
+    found = {tuple(int(i) for i in p) for p in find_overlaps(tris, RESOLUTION)}
+    assert found == _brute_pairs(tris, RESOLUTION)
 
 
 def test_check_reports_each_problem():
-    assert check_uvs(None).missing
+    assert check_uvs(None, RESOLUTION).missing
     tri = np.array([[[0, 0], [1, 0], [0, 1]]], float)
-    assert check_uvs(tri + 0.5).outside == 1
+    assert check_uvs(tri + 0.5, RESOLUTION).outside == 1
     flat = np.array([[[0.1, 0.1], [0.2, 0.2], [0.3, 0.3]]], float)
-    assert check_uvs(flat).degenerate == 1
+    assert check_uvs(flat, RESOLUTION).degenerate == 1
     stacked = np.concatenate([tri * 0.5, tri * 0.5])
-    assert check_uvs(stacked).overlapping == 2
+    assert check_uvs(stacked, RESOLUTION).overlapping == 2
     # Triangles of different materials bake into different images: they may share texels.
-    assert check_uvs(stacked, groups=np.array([0, 1])).ok
+    assert check_uvs(stacked, RESOLUTION, groups=np.array([0, 1])).ok
 
 
 def _quad(size: float, z: float) -> tuple[np.ndarray, np.ndarray]:
@@ -122,7 +147,7 @@ def test_new_layout_is_valid_and_uniform():
     meshes = [_quad(1.0, 0.0), _quad(2.0, 1.0)]
     layouts = new_layout(meshes, resolution=256, padding=4)
     both = np.concatenate(layouts)
-    assert check_uvs(both).ok
+    assert check_uvs(both, 256).ok
     assert both.min() >= 0.0 and both.max() <= 1.0
     # One texel density for all meshes: UV area / world area is the same (planar charts).
     density = [_uv_area(uv).sum() / s**2 for uv, s in zip(layouts, (1.0, 2.0), strict=True)]
@@ -145,7 +170,7 @@ def test_pack_layouts_keeps_each_layout_rigid():
     areas = [1.0, 4.0, 9.0]
     packed = pack_layouts(layouts, areas, resolution=256, padding=4)
     both = np.concatenate(packed)
-    assert check_uvs(both).ok
+    assert check_uvs(both, 256).ok
     assert both.min() >= 0 and both.max() <= 1
     for before, after in zip(layouts, packed, strict=True):
         d0 = before.reshape(-1, 2) - before.reshape(-1, 2)[0]

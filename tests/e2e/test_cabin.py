@@ -25,9 +25,10 @@ pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")
-def cabin(baked_cabin, _session_ctx):
-    scene = Scene(_session_ctx, BakedSet(baked_cabin))
-    return scene, Renderer(_session_ctx, scene, SIZE), OffscreenOutput(_session_ctx, SIZE)
+def cabin(baked_cabin, module_ctx):
+    module_ctx.__enter__()  # the bake (in-process) may have left another context current
+    scene = Scene(module_ctx, BakedSet(baked_cabin))
+    return scene, Renderer(module_ctx, scene, SIZE), OffscreenOutput(module_ctx, SIZE)
 
 
 def test_cabin_has_the_presets_the_scene_promises(cabin):

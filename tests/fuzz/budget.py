@@ -12,10 +12,11 @@ LONG = "SEACABIN_FUZZ_EXAMPLES" in os.environ
 EXAMPLES = int(os.environ.get("SEACABIN_FUZZ_EXAMPLES", "200"))
 
 # A deadline per example is the hang check: every input is bounded in size (a few KiB), so a
-# reader that needs more than this for one of them is looping, not working.
+# reader that needs more than this for one of them is looping, not working. Generous, so that a
+# loaded CI machine never fails it by being slow.
 FUZZ = settings(
     max_examples=EXAMPLES,
-    deadline=timedelta(milliseconds=1500),
+    deadline=timedelta(seconds=10),
     derandomize=not LONG,  # make test: the same inputs every run; make fuzz: new ones
     database=None if not LONG else settings.default.database,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],

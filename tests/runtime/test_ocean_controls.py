@@ -30,8 +30,9 @@ T = 3.0  # s
 
 
 @pytest.fixture(scope="module")
-def passes(_session_ctx, tmp_path_factory):
-    ctx = _session_ctx
+def passes(module_ctx, tmp_path_factory):
+    ctx = module_ctx
+    ctx.__enter__()
     scene = synthetic_scene(ctx, tmp_path_factory.mktemp("controls"), n=32)
     programs = ProgramCache(ctx)
     out = {b: OceanPass(ctx, programs, scene, backend=b) for b in ("gpu", "cpu")}

@@ -8,7 +8,8 @@ Checks (each against an independent computation):
   analytic gradient sky, which varies across the frame) within 3 %; with the default fog the
   sea approaches it toward the horizon; the water moves between frames (t = 0, 1.5, 3 s);
 - the clip plane removes the sea, and wireframe mode draws lines with gaps between them.
-Frames are written to /tmp/ocean_frames/ for viewing (tone mapped x/(1+x), sRGB).
+Frames are written to pytest's temporary folder (ocean_frames*/) for viewing (tone mapped
+x/(1+x), sRGB).
 """
 
 from __future__ import annotations
@@ -29,7 +30,6 @@ from runtime.glsl import ProgramCache
 from runtime.mathutil import look_at, perspective
 from runtime.passes.ocean import OceanLook, OceanPass
 
-FRAMES = Path("/tmp/ocean_frames")
 ZENITH = np.array([0.10, 0.25, 0.65])
 HORIZON = np.array([0.55, 0.68, 0.85])
 SUN_GLOW = np.array([0.60, 0.45, 0.25])
@@ -184,13 +184,18 @@ def ctx():
 
 
 @pytest.fixture(scope="module")
+def frames_dir(tmp_path_factory) -> Path:
+    return tmp_path_factory.mktemp("ocean_frames")
+
+
+@pytest.fixture(scope="module")
 def sea_setup(ctx, tmp_path_factory):
     scene = synthetic_scene(ctx, tmp_path_factory.mktemp("ocean"), n=64)
     ocean = OceanPass(ctx, ProgramCache(ctx), scene)
     return scene, ocean
 
 
-def test_frames_move_and_fog_into_the_horizon(ctx, sea_setup):
+def test_frames_move_and_fog_into_the_horizon(ctx, sea_setup, frames_dir):
     scene, ocean = sea_setup
     size = (320, 180)
     cam = horizon_camera(size)
@@ -199,7 +204,7 @@ def test_frames_move_and_fog_into_the_horizon(ctx, sea_setup):
         img = render(ctx, ocean, cam, size, t)
         assert np.all(np.isfinite(img)) and img[..., :3].min() >= 0.0
         frames.append(img)
-        save_png(FRAMES / f"test_t{t:.1f}.png", composite_sky(img, cam, scene.sun.direction))
+        save_png(frames_dir / f"test_t{t:.1f}.png", composite_sky(img, cam, scene.sun.direction))
     rays = pixel_rays(cam, size)
     water = frames[0][..., 3] > 0.99
     assert water[-1].all() and not water[0].any(), "sea below, sky above the horizon"
@@ -224,13 +229,13 @@ def _horizon_radiance(rays: np.ndarray, sun_dir) -> np.ndarray:
     return sky_radiance(d, sun_dir)
 
 
-def test_fog_fades_to_the_sky_horizon_not_a_constant(ctx, sea_setup):
+def test_fog_fades_to_the_sky_horizon_not_a_constant(ctx, sea_setup, frames_dir):
     scene, _ = sea_setup
     ocean = OceanPass(ctx, ProgramCache(ctx), scene, look=OceanLook(fog_density=0.05))
     size = (320, 180)
     cam = horizon_camera(size, pitch_deg=-12.0, yaw_dir=(0.95, 0.3))  # the sun just off frame
     img = render(ctx, ocean, cam, size, 0.0)
-    save_png(FRAMES / "test_dense_fog.png", composite_sky(img, cam, scene.sun.direction))
+    save_png(frames_dir / "test_dense_fog.png", composite_sky(img, cam, scene.sun.direction))
     rays = pixel_rays(cam, size)
     # Rows whose sea lies beyond 150 m: fog transmittance exp(-0.05 * 150) < 6e-4.
     far = (rays[..., 1] < 0) & (3.0 / np.maximum(-rays[..., 1], 1e-9) > 150.0)

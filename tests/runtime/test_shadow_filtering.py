@@ -30,17 +30,18 @@ BOX = dict(size=(1.0, 1.0, 1.0), base=(0.15, 0.0, -0.1), yaw=np.radians(25.0))
 
 
 @pytest.fixture(scope="module")
-def ctx(_session_ctx):
-    """The suite's shared headless context (tests/conftest.py); renders check GL errors."""
-    _session_ctx.__enter__()  # current again after any in-process bake (tests/conftest.py)
-    _session_ctx.sentinel_fbo.use()  # a live framebuffer bound, whatever ran before
-    return _session_ctx
+def ctx(module_ctx):
+    """The module's own headless context (tests/conftest.py); renders check GL errors."""
+    module_ctx.__enter__()  # current again after any in-process bake (tests/conftest.py)
+    module_ctx.sentinel_fbo.use()
+    return module_ctx
 
 
 class TopDown:
     """Orthographic view of the square [cx +- half] x [cz +- half] of the ground, from above."""
 
     def __init__(self, ctx, root, center=(0.0, 0.0), half=1.6, pixels=PIXELS):
+        ctx.__enter__()  # the fixture's bake made and released a context of its own
         self.scene = Scene(ctx, BakedSet(root))
         self.renderer = Renderer(ctx, self.scene, (pixels, pixels))
         self.data = (
@@ -57,6 +58,7 @@ class TopDown:
         self.pixel = 2 * half / pixels
 
     def radiance(self, **settings) -> np.ndarray:
+        self.renderer.ctx.__enter__()
         frame = self.renderer.frame(self.camera, 0.0, Settings(ambient=0.0, **settings))
         self.renderer.target.fbo.use()
         self.renderer.render(frame, self.renderer.target.fbo)  # post writes nothing we read
