@@ -69,8 +69,9 @@ def _bad_variants(d, original: bytes):
 
 
 def test_bad_inputs_fail_cleanly(good):
-    d, blend, original, before = good
+    d, blend, original = good[:3]
     scene_dir = d / "baked" / "scene"
+    before = snapshot(scene_dir)  # the last good set, whatever an earlier test published
     for name, data, words in _bad_variants(d, original):
         if data is None:
             blend.unlink()
@@ -83,7 +84,7 @@ def test_bad_inputs_fail_cleanly(good):
         assert str(info.value.path) != "", name
         proc = _cli(blend, d / "baked")
         assert proc.returncode != 0, name
-        said = " ".join((proc.stdout + proc.stderr).split())  # the CLI may wrap long lines
+        said = (proc.stdout + proc.stderr).strip().splitlines()[-1]  # one line, unwrapped
         assert "error:" in said and words in said, (name, said[-500:])
         assert snapshot(scene_dir) == before, f"{name}: the published set changed"
     blend.write_bytes(original)
@@ -99,9 +100,10 @@ def test_missing_image_names_the_image(good):
 
 
 def test_sigkill_mid_bake_keeps_old_set_and_rerun_finishes(good, tmp_path):
-    d, blend, original, before = good
+    d, blend, original = good[:3]
     baked = d / "baked"
     scene_dir = baked / "scene"
+    before = snapshot(scene_dir)
     changed = build_blend("build_test_scene", tmp_path / "scene.blend", "--sphere-roughness", "0.9")
     blend.write_bytes(changed.read_bytes())  # the scene step must rerun
     cmd = _cli_command(blend, baked)

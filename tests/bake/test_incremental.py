@@ -13,8 +13,10 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -38,6 +40,17 @@ def _cached(report) -> dict[str, bool]:
     return {r.name: r.cached for r in report.results}
 
 
+def _own_copy(first, tmp_path) -> tuple[Path, Path]:
+    """A copy of the module's baked root (cache included) and .blend for a test that changes
+    them, so that no test depends on what another one did before it."""
+    d, blend = first[:2]
+    shutil.copytree(d / "baked", tmp_path / "baked", symlinks=True)
+    (tmp_path / "src").mkdir()
+    copy = tmp_path / "src" / blend.name
+    copy.write_bytes(blend.read_bytes())
+    return tmp_path / "baked", copy
+
+
 def test_first_bake_runs_every_step(first):
     report = first[2]
     assert _cached(report) == dict.fromkeys(STEPS, False)
@@ -50,19 +63,19 @@ def test_unchanged_bake_runs_no_step(first):
     assert not again.changed
 
 
-def test_cli_says_ran_no_step(first):
+def test_cli_says_ran_no_step(first, tmp_path):
     """The CLI bakes the registered steps: its first call on the same cache may run those that
     this module's bakes left out; its second call must run none and say so."""
-    d, blend = first[:2]
+    root, blend = _own_copy(first, tmp_path)
     cmd = [sys.executable, "-m", "bake.cli", str(blend), "--profile", "preview", "--out"]
     first_run = subprocess.run(
-        [*cmd, str(d / "baked")], cwd=ROOT, capture_output=True, text=True, timeout=600
+        [*cmd, str(root)], cwd=ROOT, capture_output=True, text=True, timeout=600
     )
     assert first_run.returncode == 0, first_run.stderr[-2000:]
     # The same baked root through a long path: the last line must still be one unwrapped line
     # (output is not a terminal here), whatever the path's length.
-    long_root = d / ("a-long-folder-name-" * 6 + "baked")
-    long_root.symlink_to(d / "baked", target_is_directory=True)
+    long_root = tmp_path / ("a-long-folder-name-" * 6 + "baked")
+    long_root.symlink_to(root, target_is_directory=True)
     again = subprocess.run(
         [*cmd, str(long_root)], cwd=ROOT, capture_output=True, text=True, timeout=600
     )
@@ -72,10 +85,11 @@ def test_cli_says_ran_no_step(first):
 
 
 def test_changed_material_reruns_only_its_dependents(first, tmp_path):
-    d, blend, report = first[:3]
+    report = first[2]
+    root, blend = _own_copy(first, tmp_path)
     changed = build_blend("build_test_scene", tmp_path / "scene.blend", "--sphere-roughness", "0.7")
     blend.write_bytes(changed.read_bytes())  # same path, same scene name, new bytes
-    again = bake(blend, d / "baked", STEPS)
+    again = bake(blend, root, STEPS)
     cached = _cached(again)
     assert not cached["markers"] and not cached["scene"] and not cached["usd"]
     if "ocean" in cached:
