@@ -48,9 +48,10 @@ def baked_gallery(tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="module")
-def gallery(baked_gallery, _session_ctx):
-    scene = Scene(_session_ctx, BakedSet(baked_gallery))
-    return scene, Renderer(_session_ctx, scene, SIZE), OffscreenOutput(_session_ctx, SIZE)
+def gallery(baked_gallery, module_ctx):
+    module_ctx.__enter__()  # the bake (in-process) may have left another context current
+    scene = Scene(module_ctx, BakedSet(baked_gallery))
+    return scene, Renderer(module_ctx, scene, SIZE), OffscreenOutput(module_ctx, SIZE)
 
 
 def _render(gallery, preset: str, out: Path | None = None) -> tuple[np.ndarray, object]:
