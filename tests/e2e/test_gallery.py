@@ -110,18 +110,35 @@ def _canvas_point(u: float, v_from_top: float) -> tuple[float, float, float]:
 def _redness(image, row, col) -> float:
     patch = image[row - 1 : row + 2, col - 1 : col + 2].reshape(-1, 3).astype(np.float64)
     r, g, b = patch.mean(axis=0)
-    return r / max(1.0, g, b)
+    return r - max(g, b)  # 8-bit display levels by which red leads
 
 
 def test_painting_reads_the_right_way_round(gallery, gl_ctx, tmp_path):
     image, camera = _render(gallery, "painting", tmp_path / "painting.png")
     right = _redness(image, *_pixel(camera, _canvas_point(0.78, 0.22)))
-    assert right > 2.5, f"no red sun where the image has it (r/max(g, b) = {right:.2f})"
+    print(f"red leads by {right:.0f} levels at the painted sun")
+    assert right > 60, f"no red sun where the image has it (red leads by {right:.0f})"
     for u, v in ((0.22, 0.22), (0.78, 0.78), (0.22, 0.78)):  # mirrored, flipped, rotated
-        assert _redness(image, *_pixel(camera, _canvas_point(u, v))) < 1.5, (u, v)
+        assert _redness(image, *_pixel(camera, _canvas_point(u, v))) < 15, (u, v)
+
+
+def _through_window(p: np.ndarray, toward: np.ndarray) -> np.ndarray:
+    """Whether the ray from each floor point (n, 3) toward the sun leaves through the window
+    opening (x in [-1.2, 1.2], z in [0.9, 2.3]) at both faces of the wall, y = 2.5 and 2.7."""
+    ok = np.ones(len(p), bool)
+    for y_wall in (2.5, 2.7):
+        t = (y_wall - p[:, 1]) / toward[1]
+        x, z = p[:, 0] + t * toward[0], p[:, 2] + t * toward[2]
+        ok &= (np.abs(x) <= 1.2) & (z >= 0.9) & (z <= 2.3)
+    return ok
 
 
 def test_sun_enters_where_the_sun_marker_points(gallery, gl_ctx, tmp_path):
+    """Floor points on a 10 cm grid between y = 0.3 and the window wall, classed by the exact
+    ray test above (the skylight is behind them), those within 10 cm of the patch's edge left
+    out: nearly every sunlit one (5th percentile) is brighter than nearly every shaded one
+    (95th percentile) by a wide margin; the few left are points the plinth or the sphere hides
+    from the camera."""
     image, camera = _render(gallery, "entrance", tmp_path / "entrance.png")
     toward = np.array(
         [
@@ -130,10 +147,24 @@ def test_sun_enters_where_the_sun_marker_points(gallery, gl_ctx, tmp_path):
             math.sin(SUN_ELEVATION),
         ]
     )
-    window_centre = np.array([0.0, 2.6, 1.6])  # the middle of the opening in the +Y wall
-    lit = window_centre - toward * (window_centre[2] / toward[2])  # down the sun ray to z = 0
-    shaded = lit + np.array([2.2, 0.0, 0.0])  # behind the east pier, out of the sun
+    gx, gy = np.meshgrid(np.arange(-2.8, 2.81, 0.1), np.arange(0.3, 2.41, 0.1))
+    points = np.stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)], axis=1)
+    lit = _through_window(points, toward)
+    clear = np.ones(len(points), bool)
+    for step in ((0.1, 0, 0), (-0.1, 0, 0), (0, 0.1, 0), (0, -0.1, 0)):
+        clear &= _through_window(points + step, toward) == lit
     lum = (image.astype(np.float64) / 255) @ [0.2126, 0.7152, 0.0722]
-    lit_lum = lum[_pixel(camera, lit)]
-    shaded_lum = lum[_pixel(camera, shaded)]
-    assert lit_lum > 3 * shaded_lum, f"sunlit floor {lit_lum:.3f} vs shaded {shaded_lum:.3f}"
+    seen = {True: [], False: []}
+    for point, is_lit in zip(points[clear], lit[clear], strict=True):
+        try:
+            seen[bool(is_lit)].append(lum[_pixel(camera, point)])
+        except AssertionError:
+            continue  # outside the picture
+    assert len(seen[True]) > 20 and len(seen[False]) > 20, {k: len(v) for k, v in seen.items()}
+    darkest_lit = np.percentile(seen[True], 5)
+    brightest_shaded = np.percentile(seen[False], 95)
+    print(
+        f"{len(seen[True])} sunlit floor points >= {darkest_lit:.3f}, "
+        f"{len(seen[False])} shaded <= {brightest_shaded:.3f} (5th / 95th percentiles)"
+    )
+    assert darkest_lit > 3 * brightest_shaded, (darkest_lit, brightest_shaded)
