@@ -117,7 +117,7 @@ def _centroids_inside(centroids: np.ndarray, tris: np.ndarray, normal: np.ndarra
     rel = c[:, None, :] - a[None]
     u = (rel[..., 0] * (e[:, 1] - a[:, 1]) - (e[:, 0] - a[:, 0]) * rel[..., 1]) / det
     v = ((b[:, 0] - a[:, 0]) * rel[..., 1] - rel[..., 0] * (b[:, 1] - a[:, 1])) / det
-    eps = 1e-7
+    eps = 1e-5  # barycentric: float32 corners on a shared edge land a hair either side
     return ((u >= -eps) & (v >= -eps) & (u + v <= 1 + eps)).any(axis=1)
 
 
@@ -125,8 +125,9 @@ def interior_walls(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """(t,) bool: triangles of faces shared by two touching solids (see the module docstring).
 
     A triangle is on such a face when its centroid and its corners lie on coplanar triangles
-    facing the other way; a face is removed only when each of its rim edges (used once among
-    the face's own triangles) also has a triangle not on any such face: the solids' sides.
+    facing the other way. A flat sheet made double-sided by a flipped copy has the same
+    property, but its border edges have only the two copies on them: the planes of such a
+    sheet are left alone.
     """
     t = len(triangles)
     found = np.zeros(t, bool)
@@ -155,18 +156,19 @@ def interior_walls(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     edges = np.sort(
         np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]]), axis=1
     )
-    _, edge_id = np.unique(edges, axis=0, return_inverse=True)
+    _, edge_id, uses = np.unique(edges, axis=0, return_inverse=True, return_counts=True)
     edge_id = edge_id.ravel()
     owner = np.tile(np.arange(t), 3)
-    others = np.bincount(edge_id, weights=~found[owner])  # triangles not on a shared face
     plane_id = np.unique(np.asarray(key), axis=0, return_inverse=True)[1].ravel()
-    # Rim edges: used by exactly one found triangle of the same plane and facing.
-    pair = edge_id * (plane_id.max() + 1) + plane_id[owner]
-    uses = np.unique(pair[found[owner]], return_counts=True)
-    rim_pairs = uses[0][uses[1] == 1]
-    rim = found[owner] & np.isin(pair, rim_pairs)
-    open_rim = rim & (others[edge_id] == 0)  # a sheet's border: nothing else holds it
-    sheet_planes = np.unique(plane_id[owner[open_rim]])
+    opposite_id = {tuple(k): i for i, k in enumerate(np.unique(np.asarray(key), axis=0))}
+    flip_id = np.array([opposite_id.get(o, -1) for o in opposite])
+    # A sheet's border: an edge that only the triangle and its flipped twin use (two found
+    # triangles on opposite planes). Where solids meet, more triangles share the edge.
+    two = np.flatnonzero(uses[edge_id] == 2)
+    order = two[np.argsort(edge_id[two], kind="stable")]  # each such edge's two uses, adjacent
+    a_tri, b_tri = owner[order[0::2]], owner[order[1::2]]
+    border = found[a_tri] & found[b_tri] & (flip_id[a_tri] == plane_id[b_tri])
+    sheet_planes = np.unique(np.concatenate([plane_id[a_tri[border]], plane_id[b_tri[border]]]))
     return found & ~np.isin(plane_id, sheet_planes)
 
 

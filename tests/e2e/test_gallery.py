@@ -7,6 +7,8 @@ with numpy through the preset's camera, independent of the renderer's code:
 - every preset renders a real picture (as for the cabin: colours, contrast, no NaN);
 - the painting reads the right way round: its red sun (image u 0.78, 0.22 from the top) lands
   on a red pixel, and where a mirrored or flipped bake would put it there is no red;
+- the walls' baked base colour lies in the range the concrete shader maps its noise to
+  (0.45..0.66 linear): faces two blocks share, if left in, bake black;
 - the sun comes in where the sun marker points: the floor point reached by the sun ray
   through the window centre is lit, a floor point the wall hides from the sun is not.
 SEACABIN_TEST_GALLERY=<baked/gallery> reuses a baked set.
@@ -86,6 +88,16 @@ def test_gallery_has_what_the_scene_promises(gallery, baked_gallery):
     assert bakeset.step("ocean")["level"] == pytest.approx(-12.0)
     walls = bakeset.step("scene")["meshes"]["Walls"]["cleanup"]
     assert walls["interior_triangles"] > 0, "the touching blocks' shared faces were not removed"
+
+
+def test_touching_block_walls_bake_their_own_colour(baked_gallery):
+    from PIL import Image
+
+    srgb = np.asarray(Image.open(baked_gallery / "textures" / "Concrete_base.png").convert("RGB"))
+    c = srgb.astype(np.float64) / 255
+    linear = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    outside = (linear < 0.45 - 0.01) | (linear > 0.66 + 0.01)
+    assert not outside.any(), f"{outside.any(axis=2).mean():.1%} of concrete texels off its range"
 
 
 @pytest.mark.parametrize("preset", PRESETS)
