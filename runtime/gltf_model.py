@@ -85,10 +85,23 @@ class Light:
 
 
 @dataclass
+class CameraNode:
+    """A glTF perspective camera placed in the world (it looks down its local -Z, +Y up)."""
+
+    name: str
+    yfov: float  # vertical field of view, radians
+    aspect: float | None
+    znear: float
+    zfar: float | None
+    world: np.ndarray  # (4, 4) camera-to-world
+
+
+@dataclass
 class Model:
     primitives: list[Primitive]
     materials: list[Material]
     lights: list[Light]
+    cameras: list[CameraNode] = field(default_factory=list)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         lo = np.min([p.bounds()[0] for p in self.primitives], axis=0)
@@ -287,6 +300,24 @@ def _light(spec, index: int, name: str, world: np.ndarray) -> Light:
     )
 
 
+def _camera(spec, index: int, name: str, world: np.ndarray) -> CameraNode | None:
+    """The node's camera when it is a perspective one (orthographic cameras are not used)."""
+    if getattr(spec, "type", None) != "perspective" or spec.perspective is None:
+        return None
+    p, what = spec.perspective, f"camera {index}"
+    yfov = _factor(p.yfov, 0.0, f"{what} yfov")
+    if not 0.0 < yfov < np.pi:
+        raise GltfError(f"{what} yfov {yfov} is not in (0, pi)")
+    return CameraNode(
+        name=spec.name or name,
+        yfov=yfov,
+        aspect=None if p.aspectRatio is None else _factor(p.aspectRatio, 1.0, f"{what} aspect"),
+        znear=_factor(p.znear, 0.01, f"{what} znear"),
+        zfar=None if p.zfar is None else _factor(p.zfar, 0.0, f"{what} zfar"),
+        world=world.copy(),
+    )
+
+
 def _primitive(reader: _Reader, prim, mesh, node, world, n_materials: int) -> Primitive | None:
     what = f"mesh {mesh.name!r}"
     attrs = prim.attributes
@@ -354,6 +385,7 @@ def _walk(gltf: pygltflib.GLTF2, path: Path) -> Model:
     lights_spec = lights_spec if isinstance(lights_spec, list) else []
     primitives: list[Primitive] = []
     lights: list[Light] = []
+    cameras: list[CameraNode] = []
     scene = _item(gltf.scenes, gltf.scene or 0, "scene") if gltf.scenes else None
     stack = [(n, np.eye(4)) for n in (scene.nodes or [] if scene else [])]
     seen: set[int] = set()
@@ -372,6 +404,11 @@ def _walk(gltf: pygltflib.GLTF2, path: Path) -> Model:
             light = _dict(light_ext).get("light")
             spec = _item(lights_spec, light, "KHR_lights_punctual light")
             lights.append(_light(spec, light, node.name or "", world))
+        if node.camera is not None:
+            spec = _item(gltf.cameras, node.camera, "camera")
+            camera = _camera(spec, node.camera, node.name or "", world)
+            if camera is not None:
+                cameras.append(camera)
         if node.mesh is None:
             continue
         mesh = _item(gltf.meshes, node.mesh, "mesh")
@@ -383,7 +420,7 @@ def _walk(gltf: pygltflib.GLTF2, path: Path) -> Model:
                 primitives.append(built)
     if not primitives:
         raise GltfError("the scene has no triangle meshes")
-    return Model(primitives, materials, lights)
+    return Model(primitives, materials, lights, cameras)
 
 
 def load_model(path: Path | str) -> Model:

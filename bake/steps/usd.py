@@ -7,6 +7,17 @@ colour, roughness / metallic / occlusion from the G / B / R channels of the one 
 tangent-space normal map through scale 2, bias -1. Y up, metres (glTF's own convention).
 glTF puts the texture origin top-left, USD bottom-left: st = (u, 1 - v).
 
+Lights (UsdLux, under /Scene/Lights) and the camera presets (UsdGeom.Camera, under
+/Scene/Cameras) keep the glTF nodes' transforms: both schemas, like KHR_lights_punctual and glTF
+cameras, look down local -Z with +Y up. UsdLux leaves light units to the renderer; the values
+written are the ones Blender's USD importer reads back as the source's watts (normalize on):
+a point or spot lamp of P watts has intensity P / pi, a sun of E W/m² intensity E / 4 and
+`angle` half its angular diameter in degrees; a spot's cone angle is its half angle and its
+softness Blender's blend (1 - inner / outer). The glTF holds radiant intensity I = P / (4 pi)
+W/sr for lamps and E for the sun (blender_scripts/export_scene.py). A camera keeps the glTF's
+vertical field of view on a 24 mm-high aperture (apertures and focal length in tenths of a
+scene unit, as UsdGeom.Camera specifies).
+
 The stage is checked with USD's validation framework before it is published: in usd-core 26.x
 it replaces UsdUtils.ComplianceChecker (removed there) and runs the same rules (stage metadata,
 shader/Sdr conformance, normal-map encoding, material binding, encapsulation, missing files).
@@ -22,10 +33,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from pxr import Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdValidation, Vt
+from pxr import Gf, Sdf, Tf, Usd, UsdGeom, UsdLux, UsdShade, UsdValidation, Vt
 
 from runtime import gltf_model
-from runtime.gltf_model import GltfError, Material, TextureRef
+from runtime.gltf_model import CameraNode, GltfError, Light, Material, TextureRef
 
 from ..errors import BakeError
 from ..pipeline import StepContext
@@ -33,10 +44,11 @@ from ..pipeline import StepContext
 log = logging.getLogger(__name__)
 
 NAME = "usd"
-DEPENDS: tuple[str, ...] = ("scene",)
+DEPENDS: tuple[str, ...] = ("scene", "markers")
 READS_BLEND = False
 SOURCES = (Path(gltf_model.__file__),)
 FILE = "scene.usda"
+APERTURE_HEIGHT = 0.24  # tenths of a metre: a 24 mm-high film back
 
 
 @dataclass(frozen=True)
@@ -106,8 +118,56 @@ def _material(stage, path: Sdf.Path, mat: Material, gltf_dir: Path) -> UsdShade.
     return material
 
 
-def write_usd(gltf_path: Path, usd_path: Path) -> dict:
-    """Write `usd_path` from the baked glTF; texture paths are relative to `gltf_path`'s folder."""
+def _place(prim, world: np.ndarray) -> None:
+    """Give an Xformable prim the glTF node's world matrix (USD multiplies row vectors)."""
+    UsdGeom.Xformable(prim).AddTransformOp().Set(Gf.Matrix4d(world.T.tolist()))
+
+
+def _world(light: Light) -> np.ndarray:
+    """Light-to-world matrix: -Z along the light's travel, at its position."""
+    forward = -np.asarray(light.direction, np.float64)  # local +Z points back along the light
+    up = np.array([0.0, 1.0, 0.0]) if abs(forward[1]) < 0.99 else np.array([1.0, 0.0, 0.0])
+    x = np.cross(up, forward)
+    x /= np.linalg.norm(x)
+    m = np.eye(4)
+    m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = x, np.cross(forward, x), forward, light.position
+    return m
+
+
+def _light(stage, path: str, light: Light, sun_angle: float) -> None:
+    if light.type == "directional":
+        lux = UsdLux.DistantLight.Define(stage, path)
+        lux.CreateIntensityAttr(light.intensity / 4.0)
+        lux.CreateAngleAttr(float(np.degrees(sun_angle)) / 2.0)
+    else:
+        lux = UsdLux.SphereLight.Define(stage, path)
+        lux.CreateIntensityAttr(4.0 * light.intensity)  # P / pi with P = 4 pi I
+        lux.CreateRadiusAttr(0.0)
+        lux.CreateTreatAsPointAttr(True)
+        if light.type == "spot":
+            shaping = UsdLux.ShapingAPI.Apply(lux.GetPrim())
+            outer = max(light.outer_cone, 1e-6)
+            shaping.CreateShapingConeAngleAttr(float(np.degrees(outer)))
+            shaping.CreateShapingConeSoftnessAttr(float(1.0 - light.inner_cone / outer))
+    lux.CreateColorAttr(Gf.Vec3f(*light.color))
+    lux.CreateNormalizeAttr(True)
+    _place(lux, _world(light))
+
+
+def _camera(stage, path: str, cam: CameraNode) -> None:
+    camera = UsdGeom.Camera.Define(stage, path)
+    camera.CreateProjectionAttr(UsdGeom.Tokens.perspective)
+    camera.CreateVerticalApertureAttr(APERTURE_HEIGHT)
+    camera.CreateHorizontalApertureAttr(APERTURE_HEIGHT * (cam.aspect or 16.0 / 9.0))
+    camera.CreateFocalLengthAttr(0.5 * APERTURE_HEIGHT / np.tan(0.5 * cam.yfov))
+    far = cam.zfar if cam.zfar is not None else 1e4 * cam.znear
+    camera.CreateClippingRangeAttr(Gf.Vec2f(cam.znear, far))
+    _place(camera, cam.world)
+
+
+def write_usd(gltf_path: Path, usd_path: Path, sun_angle: float = 0.0) -> dict:
+    """Write `usd_path` from the baked glTF; texture paths are relative to `gltf_path`'s folder.
+    `sun_angle`: the sun's angular diameter (radians), which glTF has no field for."""
     model = gltf_model.load_model(gltf_path)
     stage = Usd.Stage.CreateInMemory()
     UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
@@ -143,6 +203,14 @@ def write_usd(gltf_path: Path, usd_path: Path) -> dict:
         mesh.CreateDoubleSidedAttr(bool(material.double_sided))
         binding = UsdShade.MaterialBindingAPI.Apply(mesh.GetPrim())
         binding.Bind(materials[prim.material])
+    UsdGeom.Scope.Define(stage, "/Scene/Lights")
+    names: set[str] = set()
+    for light in model.lights:
+        _light(stage, f"/Scene/Lights/{_unique(light.name, names)}", light, sun_angle)
+    UsdGeom.Scope.Define(stage, "/Scene/Cameras")
+    names = set()
+    for cam in model.cameras:
+        _camera(stage, f"/Scene/Cameras/{_unique(cam.name, names)}", cam)
     stage.GetRootLayer().Export(str(usd_path))
     return {"meshes": len(model.primitives), "materials": len(materials)}
 
@@ -170,7 +238,8 @@ def run(ctx: StepContext, options: Options) -> dict:
                 (check_dir / rel).parent.mkdir(parents=True, exist_ok=True)
                 os.symlink(scene.path(rel), check_dir / rel)
         try:
-            info = write_usd(gltf, check_dir / FILE)
+            sun_angle = float(ctx.deps["markers"].data["sun"]["angle"])
+            info = write_usd(gltf, check_dir / FILE, sun_angle)
         except GltfError as exc:
             raise BakeError(gltf, str(exc)) from None
         problems = validate_usd(check_dir / FILE)

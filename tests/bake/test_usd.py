@@ -7,19 +7,27 @@ glTF's image URIs. Tolerance 1e-5 m / 1e-6. USD's validators (usd-core 26's succ
 UsdUtils.ComplianceChecker, the same rules) must pass the stage with no error or warning and
 must flag a stage whose normal map lacks its [0, 1] -> [-1, 1] scale and bias (a warning), or
 whose texture is missing (an error), so the check is live.
+
+Lights and cameras: the cabin's scene.usda imported into an empty scene by Blender's own USD
+importer gives back the source .blend's lamps (type, watts and W/m² within 1%, colour, spot
+size and blend, sun angle, position and aim) and camera presets (position, vertical field of
+view from Blender's own projection, calc_matrix_camera): an independent reader and the source
+itself as the reference.
 """
 
 from __future__ import annotations
 
 import json
 import shutil
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 from pxr import Gf, Usd, UsdGeom, UsdShade
 
 from bake.steps.usd import validate_usd
-from tests.bake.scenes import bake, build_blend
+from tests.bake.scenes import FIXTURES, ROOT, bake, build_blend
 
 pytestmark = pytest.mark.slow
 
@@ -117,3 +125,35 @@ def test_validation_passes_and_can_fail(baked, tmp_path):
     assert any("NormalMap" in p for p in validate_usd(broken, warnings=True))
     (tmp_path / "textures" / "Sphere_base.png").unlink()
     assert any("Sphere_base.png" in p for p in validate_usd(broken))
+
+
+def test_blender_reads_back_the_cabins_lights_and_cameras(baked_cabin):
+    cmd = [
+        sys.executable,
+        str(FIXTURES / "usd_roundtrip.py"),
+        str(ROOT / "assets_src" / "cabin.blend"),
+    ]
+    proc = subprocess.run(
+        [*cmd, str(baked_cabin / "scene.usda")], capture_output=True, text=True, timeout=300
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    both = json.loads(proc.stdout.strip().splitlines()[-1])
+    source, usd = both["source"], both["usd"]
+    assert source["lights"].keys() == usd["lights"].keys() and len(source["lights"]) == 3
+    for name, want in source["lights"].items():
+        got = usd["lights"][name]
+        assert got["type"] == want["type"], name
+        assert got["energy"] == pytest.approx(want["energy"], rel=0.01), name
+        np.testing.assert_allclose(got["color"], want["color"], atol=1e-3, err_msg=name)
+        np.testing.assert_allclose(got["location"], want["location"], atol=1e-4, err_msg=name)
+        np.testing.assert_allclose(got["forward"], want["forward"], atol=1e-4, err_msg=name)
+        if want["type"] == "SPOT":
+            assert got["spot_size"] == pytest.approx(want["spot_size"], rel=1e-4), name
+            assert got["spot_blend"] == pytest.approx(want["spot_blend"], abs=1e-4), name
+        if want["type"] == "SUN":
+            assert got["angle"] == pytest.approx(want["angle"], rel=0.01), name
+    assert source["cameras"].keys() == usd["cameras"].keys() and len(source["cameras"]) >= 4
+    for name, want in source["cameras"].items():
+        got = usd["cameras"][name]
+        np.testing.assert_allclose(got["location"], want["location"], atol=1e-4, err_msg=name)
+        assert got["yfov"] == pytest.approx(want["yfov"], rel=1e-3), name
