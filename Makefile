@@ -14,7 +14,7 @@ PROFILE ?= preview
 SIZE ?= 1280x720
 CAMERA ?= interior
 
-.PHONY: help setup scene bake run render test bench lint fuzz clean
+.PHONY: help setup scene bake run render test bench lint fuzz mutants clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-8s %s\n", $$1, $$2}'
@@ -53,6 +53,9 @@ bench: setup ## run the benchmarks; prints a table and writes bench/results.json
 
 fuzz: setup ## fuzz the manifest, glTF and KTX2 readers for longer (about an hour)
 	SEACABIN_FUZZ_EXAMPLES=20000 $(BIN)/pytest -q tests/fuzz
+
+mutants: setup ## plant each known bug in a temporary copy and run the tests meant to catch it
+	$(BIN)/python -m tests.mutants
 
 lint: setup ## ruff lint and format check
 	$(BIN)/ruff check .

@@ -1,0 +1,240 @@
+"""Planted bugs: each is applied to a temporary copy of the repository, the tests meant to catch
+it are run there, and the bug counts as caught when they fail. `make mutants` runs them all.
+
+    python -m tests.mutants            # every planted bug
+    python -m tests.mutants lamp-inverse-square fresnel-direct   # some, by name
+    python -m tests.mutants --list
+
+The working tree is never touched: the copy holds the files git tracks or would track (so
+uncommitted edits are included), and each bug is applied to that copy alone. A bug whose
+`old` text is not found exactly once is reported as stale, not as caught.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SHADING = "tests/runtime/test_shading_reference.py"
+TONEMAP = "tests/runtime/test_tonemap_reference.py"
+CUBE_MIPS = "tests/runtime/test_cube_mips.py"
+INTEGRITY = "tests/bake/test_hash_and_cache.py"
+VIEWER_KEYS = "tests/runtime/test_viewer_keys.py"
+
+
+@dataclass(frozen=True)
+class Mutant:
+    name: str
+    file: str
+    old: str  # exact text, found once in `file`
+    new: str
+    tests: tuple[str, ...]  # pytest node ids meant to catch it
+
+
+MUTANTS = (
+    Mutant(
+        "fresnel-direct",
+        "runtime/shaders/brdf.glsl",
+        "vec3 F = F_Schlick(f0, VdotH);",
+        "vec3 F = f0;",
+        (SHADING,),
+    ),
+    Mutant(
+        "normal-map-ignored",
+        "runtime/passes/pbr.py",
+        'p["u_has_tangents"] = m.normal_texture is not None',
+        'p["u_has_tangents"] = False',
+        (SHADING,),
+    ),
+    Mutant(
+        "normal-map-green-flipped",
+        "runtime/shaders/pbr.glsl",
+        "vec3 B = cross(N, T)",
+        "vec3 B = cross(T, N)",
+        (SHADING,),
+    ),
+    Mutant(
+        "viewer-toggle-keys",
+        "runtime/viewer.py",
+        "setattr(s, toggles[key], not getattr(s, toggles[key]))",
+        "setattr(s, toggles[key], getattr(s, toggles[key]))",
+        (VIEWER_KEYS,),
+    ),
+    Mutant(
+        "tonemap-start",
+        "runtime/shaders/post.glsl",
+        "const float start_compression = 0.8 - 0.04;",
+        "const float start_compression = 0.8 - 0.08;",
+        (TONEMAP,),
+    ),
+    Mutant(
+        "lamp-inverse-square",
+        "runtime/shaders/pbr.glsl",
+        "spot_factor(i, L) / dist2;",
+        "spot_factor(i, L);",
+        (SHADING,),
+    ),
+    Mutant(
+        "arm-channels-swapped",
+        "runtime/shaders/pbr.glsl",
+        "float roughness = clamp(u_roughness * mr.g, 0.02, 1.0);\n"
+        "    float metallic = clamp(u_metallic * mr.b, 0.0, 1.0);",
+        "float roughness = clamp(u_roughness * mr.b, 0.02, 1.0);\n"
+        "    float metallic = clamp(u_metallic * mr.g, 0.0, 1.0);",
+        (SHADING,),
+    ),
+    Mutant(
+        "specular-mip-sqrt-roughness",
+        "runtime/shaders/ibl.glsl",
+        "clamp(roughness, 0.0, 1.0) * (levels - 1.0)",
+        "clamp(roughness * roughness, 0.0, 1.0) * (levels - 1.0)",
+        (SHADING,),
+    ),
+    Mutant(
+        "cube-mip0-only",
+        "runtime/ibl_textures.py",
+        "for level, data in enumerate(levels):",
+        "for level, data in enumerate(levels[:1]):",
+        (CUBE_MIPS,),
+    ),
+    Mutant(
+        "split-sum-scale-bias-swapped",
+        "runtime/shaders/ibl.glsl",
+        "vec3 spec_albedo = f0 * ab.x + ab.y;",
+        "vec3 spec_albedo = f0 * ab.y + ab.x;",
+        (SHADING,),
+    ),
+    Mutant(
+        "ibl-energy-split-dropped",
+        "runtime/shaders/ibl.glsl",
+        "vec3 diffuse = (1.0 - spec_albedo) * (1.0 - metallic) * base_color",
+        "vec3 diffuse = (1.0 - metallic) * base_color",
+        (SHADING,),
+    ),
+    Mutant(
+        "sha256-first-mib",
+        "runtime/bakeset.py",
+        'for chunk in iter(lambda: fh.read(1 << 20), b""):\n            h.update(chunk)',
+        "h.update(fh.read(1 << 20))",
+        (INTEGRITY,),
+    ),
+    Mutant(
+        "cache-reused-after-edit",
+        "bake/pipeline.py",
+        'if not _files_match(cache_dir, meta["files"]):',
+        "if False:",
+        (INTEGRITY,),
+    ),
+)
+
+
+def _tree_files(root: Path) -> list[str]:
+    """Tracked files plus untracked ones git does not ignore: the working tree as it is."""
+    out = subprocess.run(
+        ["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"],
+        cwd=root,
+        capture_output=True,
+        check=True,
+    ).stdout
+    return sorted(p for p in out.decode().split("\0") if p and (root / p).is_file())
+
+
+def _copy_tree(root: Path, dst: Path, files: list[str]) -> None:
+    for rel in files:
+        target = dst / rel
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(root / rel, target)
+
+
+def _apply(copy: Path, mutant: Mutant) -> str | None:
+    """Plant the bug in the copy; returns why it could not be planted, or None."""
+    path = copy / mutant.file
+    if not path.is_file():
+        return f"{mutant.file} does not exist"
+    text = path.read_text()
+    count = text.count(mutant.old)
+    if count != 1:
+        return f"the text to replace occurs {count} times in {mutant.file}"
+    path.write_text(text.replace(mutant.old, mutant.new))
+    return None
+
+
+def _run_tests(copy: Path, tests: tuple[str, ...], timeout: float) -> tuple[int, str]:
+    env = dict(os.environ, PYTHONPATH=str(copy), PYTHONDONTWRITEBYTECODE="1")
+    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests]
+    try:
+        proc = subprocess.run(
+            cmd, cwd=copy, env=env, capture_output=True, text=True, timeout=timeout
+        )
+    except subprocess.TimeoutExpired:
+        return -1, "timed out"
+    return proc.returncode, proc.stdout[-1500:] + proc.stderr[-500:]
+
+
+def run_mutant(mutant: Mutant, files: list[str], timeout: float) -> tuple[str, str]:
+    """('caught' | 'missed' | 'stale' | 'error', detail) for one planted bug."""
+    with tempfile.TemporaryDirectory(prefix=f"mutant-{mutant.name}-") as tmp:
+        copy = Path(tmp)
+        _copy_tree(ROOT, copy, files)
+        problem = _apply(copy, mutant)
+        if problem:
+            return "stale", problem
+        rc, tail = _run_tests(copy, mutant.tests, timeout)
+    if rc == 1:
+        return "caught", ""
+    if rc == 0:
+        return "missed", tail
+    return "error", f"pytest exit {rc}: {tail}"  # collection errors etc. are not a catch
+
+
+def baseline(files: list[str], tests: tuple[str, ...], timeout: float) -> tuple[int, str]:
+    """The named tests on an unmodified copy: they must pass for a catch to mean anything."""
+    with tempfile.TemporaryDirectory(prefix="mutant-baseline-") as tmp:
+        copy = Path(tmp)
+        _copy_tree(ROOT, copy, files)
+        return _run_tests(copy, tests, timeout)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("names", nargs="*", help="planted bugs to run (default: all)")
+    parser.add_argument("--list", action="store_true", help="list the planted bugs and exit")
+    parser.add_argument("--timeout", type=float, default=900, help="seconds per planted bug")
+    args = parser.parse_args(argv)
+    known = {m.name: m for m in MUTANTS}
+    if args.list:
+        for m in MUTANTS:
+            print(f"{m.name:32} {m.file:32} {' '.join(m.tests)}")  # noqa: T201 - CLI output
+        return 0
+    unknown = [n for n in args.names if n not in known]
+    if unknown:
+        print(f"unknown planted bug(s): {', '.join(unknown)}", file=sys.stderr)  # noqa: T201
+        return 2
+    chosen = [known[n] for n in args.names] if args.names else list(MUTANTS)
+    files = _tree_files(ROOT)
+    tests = tuple(dict.fromkeys(t for m in chosen for t in m.tests))
+    rc, tail = baseline(files, tests, args.timeout)
+    if rc != 0:
+        print(f"the tests fail without any planted bug (exit {rc}):\n{tail}")  # noqa: T201
+        return 2
+    caught = 0
+    for m in chosen:
+        t0 = time.perf_counter()
+        verdict, detail = run_mutant(m, files, args.timeout)
+        caught += verdict == "caught"
+        line = f"{verdict:7} {m.name:32} {time.perf_counter() - t0:6.1f}s"
+        print(line + (f"\n        {detail.strip()[-600:]}" if verdict != "caught" else ""))  # noqa: T201
+    print(f"caught {caught}/{len(chosen)}")  # noqa: T201
+    return 0 if caught == len(chosen) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
