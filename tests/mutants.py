@@ -83,6 +83,13 @@ MUTANTS = (
         (SHADING,),
     ),
     Mutant(
+        "spot-falloff-smoothstep",
+        "runtime/shaders/pbr.glsl",
+        "return ramp * ramp;",
+        "return smoothstep(0.0, 1.0, ramp);",
+        (SHADING,),
+    ),
+    Mutant(
         "arm-channels-swapped",
         "runtime/shaders/pbr.glsl",
         "float roughness = clamp(u_roughness * mr.g, 0.02, 1.0);\n"

@@ -90,11 +90,14 @@ vec3 shading_normal(vec3 V) {
     return N;
 }
 
-// KHR_lights_punctual spot falloff: smooth between the outer and inner cone.
+// KHR_lights_punctual spot falloff, the extension's reference code: a linear ramp in the cosine
+// from the outer to the inner cone, squared (steep near the inner cone, levelling off outside).
 float spot_factor(int i, vec3 L) {
     if (dot(u_lamp_dir[i], u_lamp_dir[i]) == 0.0) return 1.0;
     float cd = dot(u_lamp_dir[i], -L);
-    return smoothstep(u_lamp_cone[i].x, u_lamp_cone[i].y, cd);
+    float ramp = (cd - u_lamp_cone[i].x) / max(0.001, u_lamp_cone[i].y - u_lamp_cone[i].x);
+    ramp = clamp(ramp, 0.0, 1.0);
+    return ramp * ramp;
 }
 
 bool inside(vec3 p, int i) {
