@@ -113,6 +113,20 @@ MUTANTS = (
         (CUBE_MIPS,),
     ),
     Mutant(
+        "cube-faces-reversed",
+        "runtime/ibl_textures.py",
+        "                face,\n",
+        "                5 - face,\n",
+        (CUBE_MIPS,),
+    ),
+    Mutant(
+        "cube-last-mip-unreachable",
+        "runtime/ibl_textures.py",
+        "tex.build_mipmaps(0, len(levels) - 1)",
+        "tex.build_mipmaps(0, max(len(levels) - 2, 0))",
+        (CUBE_MIPS,),
+    ),
+    Mutant(
         "split-sum-scale-bias-swapped",
         "runtime/shaders/ibl.glsl",
         "vec3 spec_albedo = f0 * ab.x + ab.y;",
