@@ -154,6 +154,62 @@ MUTANTS = (
         "if False:",
         (INTEGRITY,),
     ),
+    Mutant(
+        "base-color-texture-not-srgb",
+        "runtime/scene.py",
+        'kwargs = {"internal_format": GL_SRGB8_ALPHA8} if ref.srgb else {}',
+        "kwargs = {}",
+        (SHADING,),
+    ),
+    Mutant(
+        "normal-scale-ignored",
+        "runtime/shaders/pbr.glsl",
+        "t.xy *= u_normal_scale;",
+        "",
+        (SHADING,),
+    ),
+    Mutant(
+        "spot-axis-reversed",
+        "runtime/shaders/pbr.glsl",
+        "float cd = dot(u_lamp_dir[i], -L);",
+        "float cd = dot(u_lamp_dir[i], L);",
+        (SHADING,),
+    ),
+    Mutant(
+        "ibl-dominant-direction-dropped",
+        "runtime/shaders/pbr.glsl",
+        "vec3 R = ibl_dominant_direction(N, reflect(-V, N), roughness);",
+        "vec3 R = reflect(-V, N);",
+        (SHADING,),
+    ),
+    Mutant(
+        "ibl-specular-occlusion-dropped",
+        "runtime/shaders/ibl.glsl",
+        "              * ibl_specular_occlusion(NdotV, ao, roughness);",
+        "              ;",
+        (SHADING,),
+    ),
+    Mutant(
+        "sh9-band2-sign",
+        "runtime/shaders/ibl.glsl",
+        "sh[6] * (0.315392 * (3.0 * n.z * n.z - 1.0))",
+        "sh[6] * (0.315392 * (1.0 - 3.0 * n.z * n.z))",
+        (SHADING,),
+    ),
+    Mutant(
+        "ibl-f0-ignores-metallic",
+        "runtime/shaders/ibl.glsl",
+        "1e-4, 1.0);\n    vec3 f0 = mix(vec3(0.04), base_color, metallic);",
+        "1e-4, 1.0);\n    vec3 f0 = vec3(0.04);",
+        (SHADING,),
+    ),
+    Mutant(
+        "ao-ignored",
+        "runtime/shaders/pbr.glsl",
+        "float ao = 1.0 + u_occlusion_strength * (texture(occlusion_tex, v_uv).r - 1.0);",
+        "float ao = 1.0;",
+        (SHADING,),
+    ),
 )
 
 

@@ -78,7 +78,7 @@ def surfaces(view_proj: np.ndarray, size: tuple[int, int]) -> Surfaces:
     # B = -z (decreasing v: the image's up, the normal map's +green), N = +y.
     u = (pos[..., 0] + sc.PLANE_HALF) / (2 * sc.PLANE_HALF)
     k = np.clip(np.floor(u * len(sc.STRIPES)).astype(int), 0, len(sc.STRIPES) - 1)
-    tn = sc.stripe_normals()[k]
+    tn = sc.stripe_normals()[k] * [sc.NORMAL_SCALE, sc.NORMAL_SCALE, 1.0]
     plane_n = np.stack([tn[..., 0], tn[..., 2], -tn[..., 1]], -1)
     plane_n /= np.linalg.norm(plane_n, axis=-1, keepdims=True)
     sphere_n = (pos - c) / r

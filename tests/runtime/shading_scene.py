@@ -35,6 +35,7 @@ TEX_SIZE = 64
 BASE_SRGB = (180, 120, 60)  # 8-bit sRGB of the plane's base colour texture
 ARM_BYTES = (200, 90, 40)  # occlusion, roughness, metallic (linear, /255)
 SLOPE = 0.5
+NORMAL_SCALE = 0.8  # glTF normalTexture.scale: multiplies the map's x and y
 # Tangent-space normals of the four stripes along u (before normalisation).
 STRIPES = ((0.0, SLOPE, 1.0), (0.0, -SLOPE, 1.0), (SLOPE, 0.0, 1.0), (0.0, 0.0, 1.0))
 SPHERE = {"center": (1.1, 0.45, 1.1), "radius": 0.45, "color": (0.95, 0.64, 0.54)}
@@ -306,7 +307,7 @@ def write_gltf(root: Path) -> None:
                     "baseColorTexture": {"index": 0},
                     "metallicRoughnessTexture": {"index": 1},
                 },
-                "normalTexture": {"index": 2},
+                "normalTexture": {"index": 2, "scale": NORMAL_SCALE},
                 "occlusionTexture": {"index": 1},
             },
             {
