@@ -231,7 +231,10 @@ class _Reader:
         if isinstance(image.uri, str) and image.uri.startswith("data:"):
             raise GltfError("data: uri images are not supported; export GLTF_SEPARATE")
         path = self.local_file(image.uri, f"image {tex.source}")
-        scale = getattr(info, "scale", None) or getattr(info, "strength", None) or 1.0
+        scale = getattr(info, "scale", None)
+        if scale is None:  # occlusionTexture names it strength; 0 is valid for both
+            scale = getattr(info, "strength", None)
+        scale = 1.0 if scale is None else scale
         if not isinstance(scale, int | float) or not np.isfinite(scale):
             raise GltfError(f"texture {info.index} has a non-numeric scale {scale!r}"[:200])
         texcoord = _int(info.texCoord or 0, f"texture {info.index} texCoord")

@@ -27,6 +27,7 @@ SHADING = "tests/runtime/test_shading_reference.py"
 TONEMAP = "tests/runtime/test_tonemap_reference.py"
 CUBE_MIPS = "tests/runtime/test_cube_mips.py"
 INTEGRITY = "tests/bake/test_hash_and_cache.py"
+TEXTURE_SCALE = "tests/runtime/test_texture_scale.py"
 VIEWER_KEYS = "tests/runtime/test_viewer_keys.py"
 
 
@@ -210,6 +211,13 @@ MUTANTS = (
         "float ao = 1.0;",
         (SHADING,),
     ),
+    Mutant(
+        "texture-scale-zero-read-as-one",
+        "runtime/gltf_model.py",
+        '        scale = getattr(info, "scale", None)\n        if scale is None:',
+        '        scale = getattr(info, "scale", None) or None\n        if not scale:',
+        (TEXTURE_SCALE,),
+    ),
 )
 
 
@@ -256,11 +264,12 @@ def _run_tests(copy: Path, tests: tuple[str, ...], timeout: float) -> tuple[int,
     return proc.returncode, proc.stdout[-1500:] + proc.stderr[-500:]
 
 
-def run_mutant(mutant: Mutant, files: list[str], timeout: float) -> tuple[str, str]:
-    """('caught' | 'missed' | 'stale' | 'error', detail) for one planted bug."""
+def run_mutant(mutant: Mutant, source: Path, files: list[str], timeout: float) -> tuple[str, str]:
+    """('caught' | 'missed' | 'stale' | 'error', detail) for one planted bug, planted in a copy
+    of `source` (a snapshot of the working tree taken once, so edits during a run stay out)."""
     with tempfile.TemporaryDirectory(prefix=f"mutant-{mutant.name}-") as tmp:
         copy = Path(tmp)
-        _copy_tree(ROOT, copy, files)
+        _copy_tree(source, copy, files)
         problem = _apply(copy, mutant)
         if problem:
             return "stale", problem
@@ -272,11 +281,13 @@ def run_mutant(mutant: Mutant, files: list[str], timeout: float) -> tuple[str, s
     return "error", f"pytest exit {rc}: {tail}"  # collection errors etc. are not a catch
 
 
-def baseline(files: list[str], tests: tuple[str, ...], timeout: float) -> tuple[int, str]:
+def baseline(
+    source: Path, files: list[str], tests: tuple[str, ...], timeout: float
+) -> tuple[int, str]:
     """The named tests on an unmodified copy: they must pass for a catch to mean anything."""
     with tempfile.TemporaryDirectory(prefix="mutant-baseline-") as tmp:
         copy = Path(tmp)
-        _copy_tree(ROOT, copy, files)
+        _copy_tree(source, copy, files)
         return _run_tests(copy, tests, timeout)
 
 
@@ -298,17 +309,21 @@ def main(argv: list[str] | None = None) -> int:
     chosen = [known[n] for n in args.names] if args.names else list(MUTANTS)
     files = _tree_files(ROOT)
     tests = tuple(dict.fromkeys(t for m in chosen for t in m.tests))
-    rc, tail = baseline(files, tests, args.timeout)
-    if rc != 0:
-        print(f"the tests fail without any planted bug (exit {rc}):\n{tail}")  # noqa: T201
-        return 2
-    caught = 0
-    for m in chosen:
-        t0 = time.perf_counter()
-        verdict, detail = run_mutant(m, files, args.timeout)
-        caught += verdict == "caught"
-        line = f"{verdict:7} {m.name:32} {time.perf_counter() - t0:6.1f}s"
-        print(line + (f"\n        {detail.strip()[-600:]}" if verdict != "caught" else ""))  # noqa: T201
+    with tempfile.TemporaryDirectory(prefix="mutant-snapshot-") as snapshot:
+        source = Path(snapshot)
+        _copy_tree(ROOT, source, files)
+        rc, tail = baseline(source, files, tests, args.timeout)
+        if rc != 0:
+            print(f"the tests fail without any planted bug (exit {rc}):\n{tail}")  # noqa: T201
+            return 2
+        caught = 0
+        for m in chosen:
+            t0 = time.perf_counter()
+            verdict, detail = run_mutant(m, source, files, args.timeout)
+            caught += verdict == "caught"
+            line = f"{verdict:7} {m.name:32} {time.perf_counter() - t0:6.1f}s"
+            more = f"\n        {detail.strip()[-600:]}" if verdict != "caught" else ""
+            print(line + more, flush=True)  # noqa: T201
     print(f"caught {caught}/{len(chosen)}")  # noqa: T201
     return 0 if caught == len(chosen) else 1
 

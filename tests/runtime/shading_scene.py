@@ -191,7 +191,7 @@ def _sphere(segments: int = 96, rings: int = 48):
     return pos.astype(np.float32), n.astype(np.float32), np.asarray(idx, np.uint32)
 
 
-def _textures(root: Path) -> None:
+def write_textures(root: Path) -> None:
     Image.new("RGB", (TEX_SIZE, TEX_SIZE), BASE_SRGB).save(root / "base.png")
     Image.new("RGB", (TEX_SIZE, TEX_SIZE), ARM_BYTES).save(root / "arm.png")
     normal = np.zeros((TEX_SIZE, TEX_SIZE, 3), np.uint8)
@@ -353,7 +353,7 @@ def camera_presets() -> list[dict]:
 def build(root: Path) -> Path:
     """The complete baked/<scene>/ folder; returns it."""
     root.mkdir(parents=True, exist_ok=True)
-    _textures(root)
+    write_textures(root)
     write_gltf(root)
     ibl_dir = root / "ibl" / "sky"
     ibl_dir.mkdir(parents=True)
