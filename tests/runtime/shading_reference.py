@@ -7,7 +7,7 @@ cone falloff, and the split-sum IBL evaluated from first principles:
 
 with E/pi and the GGX-prefiltered radiance L_pre in closed form for the analytic environment
 (at the exact roughness, not interpolated between mips), (A, B) integrated per pixel's N.V
-(shading_scene.split_sum_terms), r' the dominant specular direction of Lagarde & de Rousiers
+(analytic_environment.split_sum_terms), r' the dominant specular direction of Lagarde & de Rousiers
 2014 (listing 22) and so their specular occlusion (listing 26).
 """
 
@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import analytic_environment as env
 from . import shading_scene as sc
 
 PLANE, SPHERE = 1, 2
@@ -157,7 +158,7 @@ def split_sum_ab(ndv: np.ndarray, roughness: np.ndarray) -> np.ndarray:
     grid = np.linspace(0.0, 1.0, 1025)
     for rough in np.unique(roughness):
         sel = roughness == rough
-        table = sc.split_sum_terms(np.maximum(grid, 1e-4), np.full_like(grid, rough), 2048)
+        table = env.split_sum_terms(np.maximum(grid, 1e-4), np.full_like(grid, rough), 2048)
         out[sel] = np.stack([np.interp(ndv[sel], grid, table[:, i]) for i in range(2)], -1)
     return out
 
@@ -169,7 +170,7 @@ def image_based_light(s: Surfaces) -> np.ndarray:
     f0 = 0.04 * (1 - metal) + s.base * metal
     ab = split_sum_ab(ndv, s.roughness)
     spec_albedo = f0 * ab[..., :1] + ab[..., 1:]
-    diffuse = (1 - spec_albedo) * s.base * (1 - metal) * sc.irradiance_over_pi(n)[..., None]
+    diffuse = (1 - spec_albedo) * s.base * (1 - metal) * env.irradiance_over_pi(n)[..., None]
     diffuse = diffuse * s.ao[..., None]
     r = 2 * _dot(n, v)[..., None] * n - v  # reflect(-v, n)
     a = s.roughness**2
@@ -179,7 +180,7 @@ def image_based_light(s: Surfaces) -> np.ndarray:
     prefiltered = np.zeros(ndv.shape)
     for rough in np.unique(s.roughness):
         sel = s.roughness == rough
-        prefiltered[sel] = sc.prefiltered_radiance(dominant[sel], float(rough))
+        prefiltered[sel] = env.prefiltered_radiance(dominant[sel], float(rough))
     so = np.clip((ndv + s.ao) ** np.exp2(-16 * a - 1) - 1 + s.ao, 0, 1)
     return diffuse + (prefiltered * so)[..., None] * spec_albedo
 
