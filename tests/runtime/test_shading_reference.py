@@ -11,9 +11,12 @@ Compared in linear radiance (the HDR target, before tone mapping):
 - per pixel over those regions: the 95th percentile of the relative error below
   PIXEL_TOLERANCE;
 - the whole picture, tone mapped the same way for both: mean FLIP (LDR) below FLIP_TOLERANCE.
-What remains (measured, see the report in test output) is mip and LUT interpolation and
-float16 storage, a few tenths of a percent; every planted bug of tests/mutants.py that this
-file is named for moves some region by several percent or more.
+Measured (192x144, llvmpipe): region means within 0.0037, per-pixel 95th percentiles within
+0.019 (the tessellated sphere), mean FLIP 0.011 on both views; what remains is mip and LUT
+interpolation and float16 storage. Each planted bug of tests/mutants.py that names this file
+moves some region by 1.5% or more (e.g. the specular mip picked as for sqrt roughness: the
+sphere by 1.7% and its 95th percentile pixel by 10%; Fresnel dropped from the lamps: the
+grazing highlight by 8-25%; the IBL energy split dropped: every stripe by 4-18%).
 """
 
 from __future__ import annotations
