@@ -27,7 +27,7 @@ import pytest
 from PIL import Image
 
 from runtime.bakeset import BakedSet
-from runtime.frame import Settings
+from runtime.frame import Camera, Settings
 from runtime.headless import OffscreenOutput, render_image
 from runtime.renderer import Renderer, camera_from_preset
 from runtime.scene import Scene
@@ -60,7 +60,7 @@ def _tone_map(c: np.ndarray) -> np.ndarray:
     return np.where(c <= 0.0031308, 12.92 * c, 1.055 * c ** (1 / 2.4) - 0.055)
 
 
-def _render(ctx, baked, camera_name: str) -> tuple[np.ndarray, object]:
+def _render(ctx, baked, camera_name: str) -> tuple[np.ndarray, Camera]:
     scene = Scene(ctx, BakedSet(baked))
     renderer = Renderer(ctx, scene, SIZE)
     output = OffscreenOutput(ctx, SIZE)
