@@ -4,8 +4,8 @@ PBR_Neutral/pbrNeutral.glsl, transcribed to plain Python floats below, one pixel
 the sRGB transfer function of IEC 61966-2-1.
 
 The HDR input is a float texture of chosen colours; the post pass writes into a float32
-framebuffer so that no 8-bit rounding hides a difference. Tolerance 2e-4 per channel (the
-shader computes in float32; its pow and division differ from float64 by far less).
+framebuffer so that no 8-bit rounding hides a difference. Tolerance 1e-5 per channel (the
+shader computes in float32; measured 1.7e-7).
 A `startCompression` of 0.72 instead of 0.76 moves the compressed outputs by 0.005 to 0.05.
 """
 
@@ -20,7 +20,7 @@ from runtime.frame import Camera, Frame, Settings
 from runtime.glsl import ProgramCache
 from runtime.passes.post import PostPass
 
-TOLERANCE = 2e-4
+TOLERANCE = 1e-5
 
 
 def pbr_neutral_reference(r: float, g: float, b: float) -> tuple[float, float, float]:
