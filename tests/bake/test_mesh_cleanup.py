@@ -127,10 +127,10 @@ def test_face_touched_in_part_stays():
     big_p, big_t = _box(0.0)
     big_p = big_p * [4.0, 4.0, 1.0]  # 4 x 4 x 1, top face at z = 1
     small_p, small_t = _box(1.0)
-    small_p = small_p * [1.0, 1.0, 1.0] + [1.5, 1.5, 0.0]  # on top, in the middle
+    # 2 x 2 x 1 on top, in the middle: the big face's triangles have their centroids on it
+    small_p = small_p * [2.0, 2.0, 1.0] + [1.0, 1.0, 0.0]
     p, t = np.vstack([big_p, small_p]), np.vstack([big_t, small_t + 8])
     c = clean_mesh(p, t)
     assert c.report.interior_triangles == 2
-    assert triangle_areas(c.positions, c.triangles).sum() == pytest.approx(
-        2 * 16 + 4 * 4 + 5 * 1, rel=1e-6
-    )
+    # big box 48 m², small box 16 m² less its bottom (4 m²)
+    assert triangle_areas(c.positions, c.triangles).sum() == pytest.approx(60.0, rel=1e-6)
