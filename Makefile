@@ -15,10 +15,10 @@ SIZE ?= 1280x720
 CAMERA ?= interior
 FIDELITY_SIZE ?= 480x270
 
-.PHONY: help setup scene bake run render fidelity test bench lint fuzz clean
+.PHONY: help setup scene bake run render fidelity test test-shuffled bench lint fuzz mutants clean
 
 help: ## list the targets
-	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-8s %s\n", $$1, $$2}'
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-14s %s\n", $$1, $$2}'
 
 $(BIN)/.installed: pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -34,8 +34,9 @@ $(VALIDATOR):
 
 setup: $(BIN)/.installed ## create .venv (Python 3.11) and install; quick when nothing changed
 
-scene: setup ## rebuild assets_src/cabin.blend from blender_scripts/build_cabin.py
+scene: setup ## rebuild assets_src/cabin.blend and gallery.blend from blender_scripts/build_*.py
 	$(BIN)/python blender_scripts/build_cabin.py assets_src/cabin.blend
+	$(BIN)/python blender_scripts/build_gallery.py assets_src/gallery.blend
 
 bake: setup ## bake every assets_src/*.blend into baked/<scene>/ (PROFILE=final|preview)
 	@for blend in $(SCENES); do $(BIN)/seacabin-bake $$blend --profile $(PROFILE); done
@@ -52,16 +53,23 @@ fidelity: bake ## viewer vs Cycles per camera preset: FLIP, EV bias, pictures in
 test: setup $(VALIDATOR) ## run the test suite (pytest; bakes small fixtures with the preview profile)
 	$(BIN)/pytest -q
 
+test-shuffled: setup $(VALIDATOR) ## the suite in reverse, then in a random order (RANDOM_SEED=N to replay)
+	$(BIN)/pytest -q --reverse
+	$(BIN)/pytest -q --random-order-bucket=global $(if $(RANDOM_SEED),--random-order-seed=$(RANDOM_SEED))
+
 bench: setup ## run the benchmarks; prints a table and writes bench/results.json
 	$(BIN)/python -m bench
 
 fuzz: setup ## fuzz the manifest, glTF and KTX2 readers for longer (about an hour)
 	SEACABIN_FUZZ_EXAMPLES=20000 $(BIN)/pytest -q tests/fuzz
 
+mutants: setup ## plant each known bug in a temporary copy and run the tests meant to catch it
+	$(BIN)/python -m tests.mutants
+
 lint: setup ## ruff lint and format check
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 
 clean: ## remove baked output, caches and the venv
-	rm -rf baked out screenshots .pytest_cache .ruff_cache $(VENV)
+	rm -rf baked out screenshots .pytest_cache .ruff_cache .hypothesis $(VENV)
 	find . -name __pycache__ -type d -prune -exec rm -rf {} +

@@ -43,16 +43,10 @@ log = logging.getLogger(__name__)
 NAME = "sky"
 DEPENDS: tuple[str, ...] = ("markers",)
 READS_BLEND = True
-SOURCES = (SCRIPTS / "render_environment.py", SCRIPTS / "job.py")
+SOURCES = (SCRIPTS / "render_environment.py", SCRIPTS / "sun_disc.py", SCRIPTS / "job.py")
 IBL_FILE = "env/sky.exr"
 DISPLAY_FILE = "env/sky_display.exr"
 MAPPING = "equirectangular, glTF axes: u = 0.5 + atan2(z, x)/2pi, v = acos(y)/pi (v = 0 on top)"
-
-# Sky strength per W/m^2 of sun-lamp irradiance, used when the .blend has no sky world: the
-# multiple-scattering sky's own disc delivers 143.5 W/m^2 at strength 1 (measured with Cycles
-# for blender_scripts/build_cabin.py, sun 24 deg up), so strength = sun strength / 143.5 makes
-# the sky and the lamp belong to the same sun.
-SKY_PER_SUN_IRRADIANCE = 1.0 / 143.5
 
 
 @dataclass(frozen=True)
@@ -60,7 +54,9 @@ class SkyModel:
     """The physical sky used when the .blend world has none (its own settings win otherwise)."""
 
     sky_type: str = "MULTIPLE_SCATTERING"  # falls back to the best physical type Blender has
-    strength: float | None = None  # None: sun strength * SKY_PER_SUN_IRRADIANCE
+    # None: sun strength / the irradiance of this sky's own disc at strength 1, measured with
+    # Cycles for the sun's elevation (blender_scripts/sun_disc.py), so sky and lamp balance.
+    strength: float | None = None
     altitude: float = 10.0  # m above the sea
     air_density: float = 1.0
     aerosol_density: float = 1.0
@@ -154,8 +150,11 @@ def sun_job(markers: dict, where) -> dict:
     }
 
 
-def sea_job(markers: dict, sea: SeaSurface) -> dict:
-    level = (markers.get("sea") or {}).get("level", sea.level)  # glTF Y = Blender Z
+def sea_job(markers: dict, sea: SeaSurface) -> dict | None:
+    """The water plane for the child, or None: a scene without a sea marker has no sea."""
+    if markers.get("sea") is None:
+        return None
+    level = markers["sea"].get("level", sea.level)  # glTF Y = Blender Z
     return dict(asdict(sea), level=float(level))
 
 
@@ -180,19 +179,20 @@ def base_job(ctx: StepContext, mode: str, sky: SkyModel, sea: SeaSurface) -> dic
         "blend": str(ctx.blend),
         "sun": sun_job(markers, ctx.blend),
         "sky_defaults": asdict(sky),
-        "sky_per_sun_irradiance": SKY_PER_SUN_IRRADIANCE,
         "sea": sea_job(markers, sea),
     }
 
 
-def viewpoint(markers: dict, sea_level: float) -> list[float]:
-    """Where the sky is rendered from (glTF): the camera box centre, else 2 m above the sea."""
+def viewpoint(markers: dict, sea_level: float | None) -> list[float]:
+    """Where the sky is rendered from (glTF): the camera box centre, else 2 m above the sea
+    (or above the floor at y = 0 when there is no sea)."""
     box = markers.get("camera_box")
     if box:
         centre = [(a + b) / 2 for a, b in zip(box["min"], box["max"], strict=True)]
-        centre[1] = max(centre[1], sea_level + 0.5)
+        if sea_level is not None:
+            centre[1] = max(centre[1], sea_level + 0.5)
         return centre
-    return [0.0, sea_level + 2.0, 0.0]
+    return [0.0, (sea_level or 0.0) + 2.0, 0.0]
 
 
 def horizon_radiance(pano: np.ndarray) -> list[float]:
@@ -205,7 +205,7 @@ def run(ctx: StepContext, options: Options) -> dict:
     check_options(options.width, options.samples, f"bake/steps/{NAME}.py")
     markers = ctx.deps["markers"].data
     job = base_job(ctx, "sky", options.sky, options.sea)
-    position = viewpoint(markers, job["sea"]["level"])
+    position = viewpoint(markers, job["sea"]["level"] if job["sea"] else None)
     files = {"ibl": IBL_FILE, "display": DISPLAY_FILE if options.display else None}
     job.update(
         render=render_job(options),
@@ -243,6 +243,7 @@ def run(ctx: StepContext, options: Options) -> dict:
         "sky_type": sky["sky_type"],
         "sky_source": sky["source"],
         "sky_strength": sky["strength"],
+        "sky_disc_irradiance": sky.get("disc_irradiance"),  # measured when strength was not given
         "altitude": sky["altitude"],
         "sun_elevation_deg": math.degrees(sun["elevation"]),
         # Blender's sky rotation: from glTF -Z (Blender +Y) toward +X, seen from above.
