@@ -46,7 +46,6 @@ from runtime.scene import Scene
 from .blender import SCRIPTS, run_blender_script
 from .errors import BakeError
 from .steps.sky import (
-    SKY_PER_SUN_IRRADIANCE,
     LightPaths,
     SeaSurface,
     SkyModel,
@@ -131,7 +130,6 @@ def _reference_job(bakeset: BakedSet, blend: Path, options: Options) -> dict:
         "blend": str(blend),
         "sun": sun_job(markers, blend),
         "sky_defaults": asdict(SkyModel()),
-        "sky_per_sun_irradiance": SKY_PER_SUN_IRRADIANCE,
         "sea": sea,
         "sea_centre": gltf_to_blender(centre)[:2],
         "render": render,

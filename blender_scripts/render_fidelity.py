@@ -64,7 +64,8 @@ def run(job: dict) -> dict:
     settings = resolve_sky(scene, job)
     configure_cycles(scene, job["render"])
     scene.world = build_world(settings, job["sun"], True, job["render"]["world_map"])
-    add_sea(scene.collection, job["sea"], job["sea_centre"])
+    if job["sea"] is not None:  # no sea marker: no sea
+        add_sea(scene.collection, job["sea"], job["sea_centre"])
     for cam in job["cameras"]:
         scene.camera = add_camera(scene, cam)
         Path(cam["exr"]).parent.mkdir(parents=True, exist_ok=True)
