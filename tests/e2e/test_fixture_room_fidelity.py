@@ -45,3 +45,29 @@ def test_fails_without_lamp_shadows(room):
     baked, blend, out = room
     (result,) = run_fidelity(baked, blend, out, OPTIONS, Settings(lamp_shadows=False))
     assert result.flip > FLIP_LIMIT, f"mean FLIP {result.flip:.3f} without lamp shadows"
+
+
+def test_no_sky_light_on_the_probe_box_boundary(room):
+    """The room's probe box is its interior, so every wall lies on the box's boundary. With the
+    sky's irradiance made pure green (SH9 L00 only), a pixel lit by the sky instead of the probe
+    shows up green. Only the window's reveal (the wall's 0.1 m thickness around the opening)
+    lies outside the box and rightly takes some sky: 53 pixels of 14,400 (0.4%) measured; with
+    an exact box test (no fade) 3,337 flip to the sky. Limit: 1% of the surface pixels."""
+    import numpy as np
+
+    from bake.fidelity import ViewerFrames
+    from runtime.bakeset import BakedSet
+
+    baked, _, _ = room
+    viewer = ViewerFrames(BakedSet(baked), OPTIONS.size, Settings(sky=False, ocean=False))
+    try:
+        sh = np.zeros((9, 3), "f4")
+        sh[0] = (0.0, 200.0, 0.0)
+        viewer.renderer.pbr.program["u_sky_sh"].write(sh.tobytes())
+        frames = viewer.render(next(iter(viewer.scene.cameras)))
+    finally:
+        viewer.ctx.release()
+    rgb = frames["hdr"][frames["surfaces"]]
+    green = rgb[:, 1] > 2.0 * (rgb[:, 0] + rgb[:, 2]) + 0.5
+    assert frames["surfaces"].sum() > 0.5 * frames["surfaces"].size
+    assert green.sum() <= 0.01 * len(rgb), f"{green.sum()} pixels lit by the sky inside the room"
