@@ -10,7 +10,8 @@ the blend, and the *output* hashes of the steps it depends on, so a dependency t
 identical output does not rerun its dependents. Results live in baked/.cache/<scene>/<step>/<key>/,
 moved into place only when the step succeeds. The baked set is assembled from cached results in a
 fresh folder under baked/.builds/, manifest.json written there last, and `baked/<scene>` is then
-switched to it by an atomic symlink replace: a reader sees the old or the new set, never a mix.
+switched to it by an atomic symlink replace: a reader sees the old or the new set, never a mix
+(bake/publish.py, which also holds the per-scene lock that makes bakes of one scene queue).
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ from types import ModuleType
 from runtime.bakeset import sha256_file
 
 from .errors import BakeError
+from .publish import check_scene_name, publish, scene_lock
 
 log = logging.getLogger(__name__)
 
@@ -157,12 +159,6 @@ def _run_step(module, ctx_args: dict, options, key: str, cache_root: Path) -> St
     )
 
 
-def _copy(src: Path, dst: Path) -> None:
-    # A copy, not a hard link: editing a published file must never reach the cache.
-    dst.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(src, dst)
-
-
 def build_manifest(scene: str, profile: str, blend: Path, blend_sha: str, results) -> dict:
     files: dict[str, str] = {}
     steps = {}
@@ -187,43 +183,6 @@ def build_manifest(scene: str, profile: str, blend: Path, blend_sha: str, result
     }
 
 
-def _publish(baked_root: Path, scene: str, manifest: dict, results: list[StepResult]) -> bool:
-    """Assemble the set in a new folder and switch baked/<scene> to it atomically."""
-    text = json.dumps(manifest, indent=1, sort_keys=True) + "\n"
-    build_id = f"{scene}-{hashlib.sha256(text.encode()).hexdigest()[:16]}"
-    builds = baked_root / ".builds"
-    final = builds / build_id
-    link = baked_root / scene
-    intact = final.is_dir() and _files_match(final, manifest["files"])
-    if intact and (final / "manifest.json").read_text() != text:
-        intact = False
-    if link.is_symlink() and os.readlink(link) == f".builds/{build_id}" and intact:
-        return False  # identical to what is published
-    if final.is_dir() and not intact:
-        shutil.rmtree(final)
-    if not final.is_dir():
-        staging = builds / f".tmp-{uuid.uuid4().hex}"
-        staging.mkdir(parents=True)
-        for r in results:
-            for rel in r.files:
-                _copy(r.dir / rel, staging / rel)
-        tmp_manifest = staging / "manifest.json.tmp"
-        tmp_manifest.write_text(text)
-        os.replace(tmp_manifest, staging / "manifest.json")  # written last
-        os.replace(staging, final)
-    if link.exists() and not link.is_symlink():
-        shutil.rmtree(link)  # a plain folder from elsewhere is replaced by the managed link
-    tmp_link = baked_root / f".{scene}.link-{uuid.uuid4().hex}"
-    os.symlink(f".builds/{build_id}", tmp_link)
-    os.replace(tmp_link, link)
-    for old in builds.glob(f"{scene}-*"):
-        if old.name != build_id:
-            shutil.rmtree(old, ignore_errors=True)
-    for stale in builds.glob(".tmp-*"):
-        shutil.rmtree(stale, ignore_errors=True)
-    return True
-
-
 def bake(
     blend: Path,
     baked_root: Path,
@@ -233,10 +192,28 @@ def bake(
     on_step: Callable[[str, str], None] | None = None,
     progress_factory: Callable[[str], Callable[[float], None]] | None = None,
 ) -> BakeReport:
-    """Bake `blend` into baked_root/<scene>/. Raises BakeError; never damages the last good set."""
-    blend = Path(blend)
+    """Bake `blend` into baked_root/<scene>/. Raises BakeError; never damages the last good set.
+
+    Bakes of one scene into one root run one at a time (a second waits for the first); bakes
+    of different scenes run side by side and never touch each other's files.
+    """
+    blend, baked_root = Path(blend), Path(baked_root)
     if not blend.is_file():
         raise BakeError(blend, "file not found")
+    check_scene_name(blend.stem, blend)
+    with scene_lock(baked_root, blend.stem):
+        return _bake_locked(blend, baked_root, profile, only, force, on_step, progress_factory)
+
+
+def _bake_locked(
+    blend: Path,
+    baked_root: Path,
+    profile: str,
+    only: str | None,
+    force: bool,
+    on_step: Callable[[str, str], None] | None,
+    progress_factory: Callable[[str], Callable[[float], None]] | None,
+) -> BakeReport:
     scene = blend.stem
     blend_sha = sha256_file(blend)
     cache_root = baked_root / ".cache" / scene
@@ -276,7 +253,8 @@ def bake(
             on_step(name, "done")
     report.results = list(results.values())
     manifest = build_manifest(scene, profile, blend, blend_sha, report.results)
-    report.changed = _publish(baked_root, scene, manifest, report.results)
+    sources = [(r.dir / rel, rel) for r in report.results for rel in r.files]
+    report.changed = publish(baked_root, scene, manifest, sources)
     return report
 
 

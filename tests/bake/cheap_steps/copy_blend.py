@@ -1,0 +1,28 @@
+"""Cheap step: copies the .blend it was given (the bytes a Blender child would open)."""
+
+from __future__ import annotations
+
+import hashlib
+import time
+from dataclasses import dataclass
+
+NAME = "copy_blend"
+DEPENDS: tuple[str, ...] = ()
+READS_BLEND = True
+SOURCES = ()
+
+
+@dataclass(frozen=True)
+class Options:
+    delay: float = 0.02  # seconds the step takes, so concurrent bakes overlap
+
+
+PROFILES = {"preview": Options(), "final": Options()}
+
+
+def run(ctx, options: Options) -> dict:
+    data = ctx.blend.read_bytes()
+    time.sleep(options.delay)
+    (ctx.out_dir / "blend").mkdir()
+    (ctx.out_dir / "blend" / "copy.bin").write_bytes(data)
+    return {"sha256": hashlib.sha256(data).hexdigest(), "bytes": len(data)}
