@@ -13,6 +13,7 @@ through ctypes with the address the context's own loader gives.
 from __future__ import annotations
 
 import ctypes
+import logging
 import struct
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,6 +22,8 @@ import moderngl
 import numpy as np
 
 from .gl_raw import gl_function
+
+log = logging.getLogger(__name__)
 
 IDENTIFIER = b"\xabKTX 20\xbb\r\n\x1a\n"
 HEADER = struct.Struct("<12s9I4I2Q")  # identifier, 9 header words, dfd/kvd words, sgd offset/len
@@ -38,6 +41,10 @@ GL_TEXTURE_CUBE_MAP_SEAMLESS = 0x884F
 _GL_FORMAT = {2: 0x8227, 3: 0x1907, 4: 0x1908}  # GL_RG, GL_RGB, GL_RGBA
 _GL_TYPE = {"float16": 0x140B, "float32": 0x1406}  # GL_HALF_FLOAT, GL_FLOAT
 _DTYPE = {"float16": "f2", "float32": "f4"}
+# Bounds checked before anything is read or allocated: far above what the bake writes (a final
+# cube is 512 px, 13 MB), far below what would exhaust a viewer's memory.
+MAX_FILE_BYTES = 256 << 20
+MAX_SIZE = 8192
 
 
 class KTX2Error(ValueError):
@@ -80,6 +87,9 @@ def read_ktx2(path: Path | str) -> Ktx2Image:
     """Parse a KTX2 file into numpy levels; raises KTX2Error naming the file and the problem."""
     path = Path(path)
     try:
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:  # checked before reading: a huge file never reaches memory
+            raise KTX2Error(path, f"file is {size} bytes, more than the {MAX_FILE_BYTES} allowed")
         raw = path.read_bytes()
     except OSError as exc:
         raise KTX2Error(path, f"cannot read ({exc.strerror})") from None
@@ -103,6 +113,10 @@ def read_ktx2(path: Path | str) -> Ktx2Image:
     n = max(n, 1)
     if width < 1 or height < 1 or n > max(width, height).bit_length():
         raise KTX2Error(path, f"bad size {width}x{height} with {n} levels")
+    if max(width, height) > MAX_SIZE:
+        raise KTX2Error(path, f"size {width}x{height} is larger than {MAX_SIZE}")
+    if faces == 6 and width != height:
+        raise KTX2Error(path, f"cube map faces are {width}x{height}, not square")
     if HEADER.size + n * LEVEL.size > len(raw):
         raise KTX2Error(path, "truncated level index")
     if kvd_length and kvd_offset + kvd_length > len(raw):
@@ -126,10 +140,41 @@ def read_ktx2(path: Path | str) -> Ktx2Image:
 _U, _I = ctypes.c_uint, ctypes.c_int
 
 
-def upload_cube_levels(ctx: moderngl.Context, levels: list[np.ndarray]) -> moderngl.TextureCube:
-    """A TextureCube holding levels (level 0 first, each (6, s, s, C) float16/32), trilinear."""
+def _check_cube_levels(levels: list[np.ndarray], source: str) -> None:
+    """Every level (6, s >> i, s >> i, C) of one float dtype, so the upload below reads exactly
+    the bytes each array holds (GL reads s*s texels per face, whatever the array's shape)."""
+    if not levels:
+        raise KTX2Error(source, "cube map has no levels")
+    first = levels[0]
+    if first.ndim != 4 or first.shape[0] != 6 or first.shape[1] != first.shape[2]:
+        raise KTX2Error(source, f"cube map level 0 is {first.shape}, not (6, s, s, channels)")
+    size, channels, dtype_name = first.shape[1], first.shape[3], first.dtype.name
+    if channels not in _GL_FORMAT or dtype_name not in _GL_TYPE:
+        raise KTX2Error(source, f"cube map texels are {channels} x {dtype_name}")
+    if not 1 <= size <= MAX_SIZE or len(levels) > size.bit_length():
+        raise KTX2Error(source, f"cube map of size {size} with {len(levels)} levels")
+    for i, data in enumerate(levels):
+        s = max(size >> i, 1)
+        if data.shape != (6, s, s, channels) or data.dtype != first.dtype:
+            raise KTX2Error(
+                source, f"cube map level {i} is {data.shape} {data.dtype}, want (6, {s}, {s}, …)"
+            )
+
+
+def upload_cube_levels(
+    ctx: moderngl.Context, levels: list[np.ndarray], source: Path | str = "cube map levels"
+) -> moderngl.TextureCube:
+    """A TextureCube holding levels (level 0 first, each (6, s, s, C) float16/32), trilinear.
+
+    Raises KTX2Error naming `source` for levels of the wrong shape (before any GL call) and for
+    a GL error after any level's upload.
+    """
+    _check_cube_levels(levels, str(source))
     first = levels[0]
     size, channels, dtype_name = first.shape[1], first.shape[3], first.dtype.name
+    pending = ctx.error  # reading clears it: an earlier call's error is not this file's
+    if pending != "GL_NO_ERROR":
+        log.warning("OpenGL error %s was pending before uploading %s", pending, source)
     tex = ctx.texture_cube((size, size), channels, dtype=_DTYPE[dtype_name])
     tex.build_mipmaps(0, len(levels) - 1)  # allocates every level and sets MAX_LEVEL
     sub_image = gl_function(
@@ -156,13 +201,19 @@ def upload_cube_levels(ctx: moderngl.Context, levels: list[np.ndarray]) -> moder
                 _GL_TYPE[dtype_name],
                 data[face].ctypes.data,
             )
+        err = ctx.error
+        if err != "GL_NO_ERROR":
+            tex.release()
+            raise KTX2Error(source, f"OpenGL error {err} uploading cube map level {level}")
     tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
     ctx.enable_direct(GL_TEXTURE_CUBE_MAP_SEAMLESS)  # filter across face edges
-    err = ctx.error
-    if err != "GL_NO_ERROR":
-        tex.release()
-        raise RuntimeError(f"OpenGL error {err} uploading cube map levels")
     return tex
+
+
+def _check_finite(image: Ktx2Image, path: Path | str) -> None:
+    for i, level in enumerate(image.levels):
+        if not np.isfinite(level).all():
+            raise KTX2Error(path, f"level {i} holds NaN or infinite values")
 
 
 def load_cubemap(ctx: moderngl.Context, path: Path | str) -> moderngl.TextureCube:
@@ -170,7 +221,8 @@ def load_cubemap(ctx: moderngl.Context, path: Path | str) -> moderngl.TextureCub
     image = read_ktx2(path)
     if not image.is_cubemap:
         raise KTX2Error(path, "not a cube map (faceCount is not 6)")
-    return upload_cube_levels(ctx, image.levels)
+    _check_finite(image, path)
+    return upload_cube_levels(ctx, image.levels, path)
 
 
 def load_lut(ctx: moderngl.Context, path: Path | str) -> moderngl.Texture:
@@ -178,6 +230,7 @@ def load_lut(ctx: moderngl.Context, path: Path | str) -> moderngl.Texture:
     image = read_ktx2(path)
     if image.is_cubemap or len(image.levels) != 1:
         raise KTX2Error(path, "not a one-level 2D texture")
+    _check_finite(image, path)
     data = image.levels[0][0]
     tex = ctx.texture(
         (image.width, image.height), data.shape[2], data.tobytes(), dtype=_DTYPE[data.dtype.name]
