@@ -91,17 +91,26 @@ def _files_match(root: Path, files: dict[str, str]) -> bool:
     return all((root / rel).is_file() and sha256_file(root / rel) == d for rel, d in files.items())
 
 
-def _held_by_reader(build: Path) -> bool:
-    """True when a reader holds a shared lock on the build's manifest (runtime/bakeset.py)."""
+def _remove_unless_read(build: Path) -> None:
+    """Remove an old build unless a reader holds a shared lock on its manifest.
+
+    The exclusive lock is held while removing, and the manifest goes first: a reader that
+    opened it meanwhile then sees it unlinked once it gets its lock, and opens the new build.
+    """
     try:
         fd = os.open(build / "manifest.json", os.O_RDONLY)
     except OSError:
-        return False  # no manifest: a broken build no reader can have opened
+        shutil.rmtree(build, ignore_errors=True)  # no manifest: no reader can have opened it
+        return
     try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        return False
-    except OSError as exc:
-        return exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as exc:
+            if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN):
+                return  # held by a reader; a later publish removes it
+            raise
+        (build / "manifest.json").unlink()
+        shutil.rmtree(build, ignore_errors=True)
     finally:
         os.close(fd)
 
@@ -168,6 +177,6 @@ def publish(
     keep = {build_id, Path(previous).name if previous else None}
     build_re = _build_pattern(scene)
     for old in builds.iterdir():
-        if build_re.fullmatch(old.name) and old.name not in keep and not _held_by_reader(old):
-            shutil.rmtree(old, ignore_errors=True)
+        if build_re.fullmatch(old.name) and old.name not in keep:
+            _remove_unless_read(old)
     return True

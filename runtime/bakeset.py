@@ -7,12 +7,16 @@ is one line naming the file and ending with what to do.
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import json
+import os
+import stat
 from pathlib import Path
 
 SCHEMA_VERSION = 1  # must match bake.pipeline.SCHEMA_VERSION (the runtime never imports bake)
 FIX = "run `make bake`"
+MAX_MANIFEST_BYTES = 64 << 20  # the cabin's is 40 KB; more is not a manifest the bake wrote
 
 
 class BakedSetError(Exception):
@@ -30,22 +34,60 @@ def sha256_file(path: Path) -> str:
     return h.hexdigest()
 
 
+def _open_pinned(given: Path) -> tuple[Path, int]:
+    """(the resolved build, its manifest open and share-locked), retried when a publish
+    removed the build between resolving the link and locking (its manifest is then unlinked)."""
+    for _ in range(3):
+        root = given.resolve()
+        path = root / "manifest.json"
+        if path.is_symlink() or (path.exists() and not path.resolve().is_relative_to(root)):
+            raise BakedSetError(path, "manifest is a link (a baked set holds only plain files)")
+        try:
+            fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW)
+        except FileNotFoundError:
+            if given.resolve() != root:
+                continue  # switched to a new build meanwhile
+            raise BakedSetError(given / "manifest.json", "manifest not found") from None
+        except OSError as exc:
+            raise BakedSetError(path, f"manifest cannot be read ({exc.strerror})") from None
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            os.close(fd)
+            raise BakedSetError(given / "manifest.json", "manifest not found")
+        fcntl.flock(fd, fcntl.LOCK_SH)
+        if os.fstat(fd).st_nlink:
+            return root, fd
+        os.close(fd)  # removed by a publish while this waited for the lock
+    raise BakedSetError(given / "manifest.json", "the set kept changing while it was opened")
+
+
 class BakedSet:
-    """A validated baked/<scene>/ folder."""
+    """A validated baked/<scene>/ folder, pinned to the build it opened.
+
+    `root` is resolved once: baked/<scene> is a symlink that a later bake switches to a new
+    build, and every file of this set must come from the one build that was verified. A shared
+    flock on that build's manifest, held for the set's whole life, tells the bake to keep the
+    build (bake/publish.py). Every path the set hands out is resolved and must lie inside the
+    resolved root, symlinks included: the manifest itself, each file it names, and each file a
+    glTF of the set refers to (`listed`).
+    """
 
     def __init__(self, root: Path | str, verify: bool = True) -> None:
-        self.root = Path(root)
+        self._manifest_fd: int | None = None
+        given = Path(root)
+        if not given.is_dir():
+            raise BakedSetError(given, "baked scene folder not found")
+        self.root, self._manifest_fd = _open_pinned(given)
         manifest_path = self.root / "manifest.json"
-        if not self.root.is_dir():
-            raise BakedSetError(self.root, "baked scene folder not found")
-        if not manifest_path.is_file():
-            raise BakedSetError(manifest_path, "manifest not found")
+        with os.fdopen(os.dup(self._manifest_fd), "rb") as fh:
+            text = fh.read(MAX_MANIFEST_BYTES + 1)
+        if len(text) > MAX_MANIFEST_BYTES:
+            raise BakedSetError(manifest_path, f"manifest is over {MAX_MANIFEST_BYTES} bytes")
         try:
-            manifest = json.loads(manifest_path.read_text())
+            manifest = json.loads(text)
         except RecursionError:
             problem = "manifest is not valid JSON (nested too deeply)"
             raise BakedSetError(manifest_path, problem) from None
-        except (OSError, UnicodeDecodeError, ValueError) as exc:
+        except (UnicodeDecodeError, ValueError) as exc:
             raise BakedSetError(manifest_path, f"manifest is not valid JSON ({exc})") from None
         if not isinstance(manifest, dict):
             raise BakedSetError(manifest_path, "manifest is not a JSON object")
@@ -59,8 +101,27 @@ class BakedSet:
         if not isinstance(files, dict) or not isinstance(steps, dict):
             raise BakedSetError(manifest_path, "manifest lacks its 'files' or 'steps' table")
         self.manifest = manifest
+        self._listed = {self._resolve(rel) for rel in files}
         if verify:
             self.verify()
+
+    def close(self) -> None:
+        """Release the build (the bake may then remove it once it is no longer published)."""
+        if self._manifest_fd is not None:
+            os.close(self._manifest_fd)
+            self._manifest_fd = None
+
+    def __del__(self) -> None:
+        self.close()
+
+    def listed(self, path: Path) -> Path:
+        """`path` resolved, if it is a file the manifest names (and so one verify() hashed)."""
+        resolved = Path(path).resolve()
+        if not resolved.is_relative_to(self.root):
+            raise BakedSetError(path, "file lies outside the baked set")
+        if resolved not in self._listed:
+            raise BakedSetError(resolved, "file is not in the manifest")
+        return resolved
 
     def verify(self) -> None:
         for rel, digest in sorted(self.manifest["files"].items()):
@@ -80,7 +141,7 @@ class BakedSet:
         if not isinstance(rel, str) or not rel or "\0" in rel:
             raise BakedSetError(self.root / "manifest.json", f"bad file path {rel!r}")
         path = (self.root / rel).resolve()
-        if not str(path).startswith(str(self.root.resolve())):
+        if not path.is_relative_to(self.root):
             raise BakedSetError(self.root / "manifest.json", f"file path {rel!r} leaves the set")
         return path
 

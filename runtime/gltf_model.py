@@ -7,6 +7,7 @@ the shadow bake and the tests can use the same geometry as the viewer.
 from __future__ import annotations
 
 import base64
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from urllib.parse import unquote
@@ -151,8 +152,10 @@ def _node_matrix(node: pygltflib.Node, index: int) -> np.ndarray:
 
 
 class _Reader:
-    def __init__(self, gltf: pygltflib.GLTF2, base: Path) -> None:
-        self.gltf, self.base = gltf, base
+    def __init__(
+        self, gltf: pygltflib.GLTF2, base: Path, confine: Callable[[Path], Path] | None
+    ) -> None:
+        self.gltf, self.base, self.confine = gltf, base, confine
         self._buffers: dict[int, bytes] = {}
 
     def local_file(self, uri, what: str) -> Path:
@@ -162,7 +165,7 @@ class _Reader:
         path = (self.base / unquote(uri)).resolve()
         if not path.is_relative_to(self.base.resolve()):
             raise GltfError(f"{what} uri {uri!r} points outside the glTF's folder"[:200])
-        return path
+        return self.confine(path) if self.confine else path
 
     def buffer(self, index: int) -> bytes:
         if index not in self._buffers:
@@ -345,8 +348,8 @@ def _primitive(reader: _Reader, prim, mesh, node, world, n_materials: int) -> Pr
     )
 
 
-def _walk(gltf: pygltflib.GLTF2, path: Path) -> Model:
-    reader = _Reader(gltf, path.parent)
+def _walk(gltf: pygltflib.GLTF2, path: Path, confine: Callable[[Path], Path] | None) -> Model:
+    reader = _Reader(gltf, path.parent, confine)
     materials = [_material(reader, m, i) for i, m in enumerate(gltf.materials or [])]
     materials.append(Material("default"))
     extensions = _dict(gltf.extensions).get("KHR_lights_punctual")
@@ -386,8 +389,13 @@ def _walk(gltf: pygltflib.GLTF2, path: Path) -> Model:
     return Model(primitives, materials, lights)
 
 
-def load_model(path: Path | str) -> Model:
-    """Load a .gltf into world-space primitives. Raises GltfError "<path>: <problem>"."""
+def load_model(path: Path | str, confine: Callable[[Path], Path] | None = None) -> Model:
+    """Load a .gltf into world-space primitives. Raises GltfError "<path>: <problem>".
+
+    `confine` (BakedSet.listed) maps each file a uri names to the path to read, raising when
+    the file is not one the baked set lists and hashed; without it any file in the glTF's
+    folder is read.
+    """
     path = Path(path)
     try:
         gltf = pygltflib.GLTF2().load(str(path))
@@ -398,7 +406,7 @@ def load_model(path: Path | str) -> Model:
     if not isinstance(gltf, pygltflib.GLTF2):
         raise GltfError(f"{path}: not a readable glTF")
     try:
-        return _walk(gltf, path)
+        return _walk(gltf, path, confine)
     except GltfError as exc:
         raise GltfError(f"{path}: {exc}") from None
     except (AttributeError, IndexError, KeyError, TypeError, ValueError, OverflowError) as exc:

@@ -72,7 +72,7 @@ class Scene:
         self.markers = bakeset.step("markers")
         gltf_path = bakeset.path(bakeset.step("scene").get("gltf", "scene.gltf"))
         try:
-            self.model: Model = load_model(gltf_path)
+            self.model: Model = load_model(gltf_path, confine=bakeset.listed)
         except GltfError as exc:
             raise BakedSetError(gltf_path, str(exc).split(": ", 1)[-1]) from None
         self.sun = _sun_from_markers(self.markers)

@@ -8,7 +8,6 @@ and the publish, which they exercise exactly as the Blender steps do.
 from __future__ import annotations
 
 import hashlib
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -63,22 +62,19 @@ def test_a_scene_name_that_could_name_the_roots_own_folders_is_refused(tmp_path,
     assert _published(root, "cabin") == b"day"
 
 
-def test_a_build_a_reader_holds_survives_later_publishes(tmp_path):
-    import fcntl
-
+def test_a_reader_keeps_reading_the_build_it_opened_through_later_publishes(tmp_path):
     root = tmp_path / "baked"
     cabin = _blend(tmp_path / "src" / "cabin.blend", b"v0")
     cheap_bake(cabin, root)
-    held = (root / "cabin").resolve()
-    fd = os.open(held / "manifest.json", os.O_RDONLY)
-    fcntl.flock(fd, fcntl.LOCK_SH)  # what BakedSet does for its whole life
-    try:
-        for version in (b"v1", b"v2", b"v3"):
-            cabin.write_bytes(version)
-            cheap_bake(cabin, root)
-        assert held.is_dir() and BakedSet(held).path("blend/copy.bin").read_bytes() == b"v0"
-    finally:
-        os.close(fd)
+    reader = BakedSet(root / "cabin")  # holds a shared lock on its build's manifest
+    for version in (b"v1", b"v2", b"v3"):
+        cabin.write_bytes(version)
+        cheap_bake(cabin, root)
+        assert _published(root, "cabin") == version
+    assert reader.path("blend/copy.bin").read_bytes() == b"v0"
+    reader.verify()  # every file of the opened build is still there and intact
+    held = reader.root
+    reader.close()
     cabin.write_bytes(b"v4")
     cheap_bake(cabin, root)
     assert not held.exists()  # released: the next publish removes it

@@ -113,11 +113,10 @@ def test_texture_the_manifest_does_not_name_is_reported(baked_copy):
     _edit_gltf(baked_copy, edit)
     proc = _cli(baked_copy, "--render", str(baked_copy.parent / "x.png"), "--size", "64x64")
     assert proc.returncode == 2
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1, proc.stderr
     image = (baked_copy / "textures" / "gone.png").resolve()
-    assert lines[0].startswith(f"seacabin-view: error: {image}: texture cannot be read (")
-    assert lines[0].endswith("; run `make bake`")
+    assert proc.stderr.strip().splitlines() == [
+        f"seacabin-view: error: {image}: file is not in the manifest; run `make bake`"
+    ]
 
 
 GLTF_FAULTS = {
