@@ -33,6 +33,7 @@ from types import ModuleType
 
 from runtime.bakeset import sha256_file
 
+from . import step_cache
 from .errors import BakeError
 from .publish import check_scene_name, publish, scene_lock
 
@@ -112,30 +113,16 @@ def _hash_tree(root: Path) -> dict[str, str]:
     return {
         p.relative_to(root).as_posix(): sha256_file(p)
         for p in sorted(root.rglob("*"))
-        if p.is_file() and p.name != "step.json"
+        if p.is_file() and p.name != step_cache.RECORD
     }
 
 
-def _files_match(root: Path, files: dict[str, str]) -> bool:
-    return all((root / rel).is_file() and sha256_file(root / rel) == d for rel, d in files.items())
-
-
 def _load_cached(cache_dir: Path, name: str, key: str, options) -> StepResult | None:
-    record = cache_dir / "step.json"
-    if not record.is_file():
+    entry = step_cache.load_entry(cache_dir, name, key)
+    if entry is None:
         return None
-    try:
-        meta = json.loads(record.read_text())
-    except (OSError, ValueError):
-        return None
-    if meta.get("key") != key:
-        return None
-    if not _files_match(cache_dir, meta["files"]):
-        log.warning("cached %s output was modified on disk; rerunning it", name)
-        return None
-    return StepResult(
-        name, key, cache_dir, meta["files"], meta["data"], dataclasses.asdict(options), cached=True
-    )
+    files, data = entry
+    return StepResult(name, key, cache_dir, files, data, dataclasses.asdict(options), cached=True)
 
 
 def _run_step(module, ctx_args: dict, options, key: str, cache_root: Path) -> StepResult:
@@ -146,7 +133,7 @@ def _run_step(module, ctx_args: dict, options, key: str, cache_root: Path) -> St
     try:
         data = module.run(StepContext(out_dir=tmp, **ctx_args), options) or {}
         files = _hash_tree(tmp)
-        (tmp / "step.json").write_text(json.dumps({"key": key, "files": files, "data": data}))
+        step_cache.write_record(tmp, key, files, data)
         if cache_dir.exists():
             shutil.rmtree(cache_dir)
         os.replace(tmp, cache_dir)  # a step's result appears whole or not at all
