@@ -13,11 +13,11 @@ from pathlib import Path
 
 import moderngl
 import numpy as np
-from PIL import Image
 
 from .bakeset import BakedSet, BakedSetError
 from .environment import Lighting, load_lighting
 from .gltf_model import GltfError, Material, Model, TextureRef, load_model
+from .image_files import read_rgba8
 
 log = logging.getLogger(__name__)
 
@@ -45,10 +45,7 @@ class GpuPrimitive:
 def load_texture(ctx: moderngl.Context, ref: TextureRef) -> moderngl.Texture:
     """A glTF image as a mipmapped texture. glTF puts uv (0, 0) at the image's top-left and GL
     samples t = 0 at the first row uploaded, so rows go up top row first, unflipped."""
-    try:
-        image = Image.open(ref.image).convert("RGBA")
-    except (OSError, ValueError) as exc:
-        raise BakedSetError(ref.image, f"texture cannot be read ({exc})") from None
+    image = read_rgba8(ref.image)
     kwargs = {"internal_format": GL_SRGB8_ALPHA8} if ref.srgb else {}
     tex = ctx.texture(image.size, 4, image.tobytes(), **kwargs)
     tex.build_mipmaps()
@@ -62,7 +59,12 @@ def _sun_from_markers(markers: dict) -> Sun:
     sun = markers["sun"]
     direction = np.asarray(sun["direction"], dtype=np.float64)
     irradiance = np.asarray(sun["color"], dtype=np.float64) * float(sun["strength"])
-    return Sun(direction / np.linalg.norm(direction), irradiance, float(sun.get("angle", 0.0)))
+    length = float(np.linalg.norm(direction)) if direction.shape == (3,) else 0.0
+    if not (np.isfinite(length) and length > 1e-6):
+        raise ValueError(f"sun direction {sun['direction']!r} is zero or not finite")
+    if irradiance.shape != (3,) or not np.isfinite(irradiance).all():
+        raise ValueError("sun colour times strength is not 3 finite numbers")
+    return Sun(direction / length, irradiance, float(sun.get("angle", 0.0)))
 
 
 class Scene:
@@ -75,7 +77,10 @@ class Scene:
             self.model: Model = load_model(gltf_path, confine=bakeset.listed)
         except GltfError as exc:
             raise BakedSetError(gltf_path, str(exc).split(": ", 1)[-1]) from None
-        self.sun = _sun_from_markers(self.markers)
+        try:
+            self.sun = _sun_from_markers(self.markers)
+        except ValueError as exc:
+            raise BakedSetError(bakeset.root / "manifest.json", f"markers step: {exc}") from None
         self.lamps = [lamp for lamp in self.model.lights if lamp.type != "directional"][:MAX_LAMPS]
         self.cameras = {c["name"]: c for c in self.markers.get("cameras", [])}
         self.mirrors = self.markers.get("mirrors", [])

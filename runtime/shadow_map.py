@@ -11,14 +11,15 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass
 from functools import cache
+from pathlib import Path
 
 import moderngl
 import numpy as np
-import OpenImageIO as oiio
 from scipy.stats import qmc
 
 from .bakeset import BakedSet, BakedSetError
 from .frame import Settings
+from .image_files import read_exr
 from .mathutil import gl_bytes
 
 log = logging.getLogger(__name__)
@@ -54,21 +55,12 @@ def poisson_disk(count: int = MAX_TAPS, seed: int = 7) -> np.ndarray:
     return (chosen / np.max(np.linalg.norm(chosen, axis=1))).astype(np.float32)
 
 
-def read_depth_exr(path) -> np.ndarray:
-    """(h, w) float32 depth, row 0 at v = 0 (OpenGL order; the file stores the top row first)."""
-    image = oiio.ImageInput.open(str(path))
-    if image is None:
-        raise BakedSetError(path, f"shadow map cannot be read ({oiio.geterror()})")
-    try:
-        pixels = image.read_image(format=oiio.FLOAT)
-    finally:
-        image.close()
-    if pixels is None:
-        raise BakedSetError(path, "shadow map has no pixels")
-    pixels = np.asarray(pixels, np.float32)
-    if pixels.ndim == 3:
-        pixels = pixels[..., 0]
-    return np.ascontiguousarray(pixels[::-1])
+def read_depth_exr(path, size: tuple[int, int] | None = None) -> np.ndarray:
+    """(h, w) float32 depth, row 0 at v = 0 (OpenGL order; the file stores the top row first).
+
+    `size` (width, height) from the manifest is checked against the header before decoding."""
+    pixels = read_exr(Path(path), "shadow map", size)
+    return np.ascontiguousarray(pixels[::-1, :, 0])
 
 
 @dataclass
@@ -116,11 +108,12 @@ def load_shadow_map(ctx: moderngl.Context, bakeset: BakedSet) -> ShadowMap | Non
         return None
     data = bakeset.step("shadow")
     path = bakeset.path(data.get("map", "shadow/sun_depth.exr"))
-    depth = read_depth_exr(path)
-    if list(depth.shape[::-1]) != list(data.get("size", depth.shape[::-1])):
-        raise BakedSetError(
-            path, f"shadow map is {depth.shape[1]}x{depth.shape[0]}, manifest says {data['size']}"
-        )
+    size = data.get("size")
+    if size is not None and not (
+        isinstance(size, list) and len(size) == 2 and all(type(v) is int for v in size)
+    ):
+        raise BakedSetError(path, f"the shadow step's size {size!r} is not [width, height]")
+    depth = read_depth_exr(path, tuple(size) if size else None)
     return ShadowMap.from_data(ctx, data, depth)
 
 

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import image_files
 from ..bakeset import BakedSetError
 
 GRAVITY = 9.81
@@ -42,19 +43,8 @@ class OceanSpectrum:
 
 
 def read_exr(path: Path) -> np.ndarray:
-    """(H, W, C) float32 through OpenImageIO; raises OSError with the file named."""
-    import OpenImageIO as oiio  # imported here: only the ocean needs EXR in the runtime
-
-    image = oiio.ImageInput.open(str(path))
-    if image is None:
-        raise OSError(f"{path}: cannot open EXR ({oiio.geterror()})")
-    try:
-        data = image.read_image(oiio.FLOAT)
-    finally:
-        image.close()
-    if data is None:
-        raise OSError(f"{path}: cannot read EXR ({oiio.geterror()})")
-    return np.asarray(data, dtype=np.float32)
+    """(H, W, C) float32, header checked first (runtime/image_files.py); BakedSetError names it."""
+    return image_files.read_exr(Path(path), "EXR")
 
 
 def load_spectrum(path: Path, data: dict) -> OceanSpectrum:
@@ -67,10 +57,9 @@ def load_spectrum(path: Path, data: dict) -> OceanSpectrum:
         patches = tuple(float(c["patch_size"]) for c in data["cascades"])
     except (KeyError, TypeError, ValueError) as exc:
         raise BakedSetError(path, f"the ocean step's manifest data lacks {exc}") from None
-    try:
-        image = read_exr(path)
-    except OSError as exc:
-        raise BakedSetError(path, str(exc).split(": ", 1)[-1]) from None
+    if not all(np.isfinite(p) and p > 0 for p in patches) or not 1 <= n <= 4096:
+        raise BakedSetError(path, f"the ocean step's n {n} or patch sizes {patches} are not usable")
+    image = image_files.read_exr(Path(path), "h0 image", size=(n, n * len(patches)), channels=4)
     if image.shape != (n * len(patches), n, 4):
         want = f"{n * len(patches)}x{n}x4"
         raise BakedSetError(path, f"h0 image is {image.shape}, the manifest says {want}")
