@@ -7,11 +7,15 @@ that becomes a BakeError here.
 
 from __future__ import annotations
 
+import ctypes
 import json
 import logging
+import os
+import signal
 import subprocess
 import sys
 import tempfile
+from functools import partial
 from pathlib import Path
 
 from .errors import BakeError
@@ -20,6 +24,16 @@ log = logging.getLogger(__name__)
 
 SCRIPTS = Path(__file__).resolve().parent.parent / "blender_scripts"
 ERROR_TAG = "SEACABIN-ERROR "
+PR_SET_PDEATHSIG = 1  # linux/prctl.h
+
+
+def _die_with_parent(parent: int) -> None:
+    """In the child, before exec: have the kernel SIGKILL it when the bake process dies, so a
+    killed bake leaves no Blender running (prctl PR_SET_PDEATHSIG; Linux, where the bake runs)."""
+    libc = ctypes.CDLL(None, use_errno=True)
+    libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    if os.getppid() != parent:  # the parent died before prctl took effect
+        os._exit(1)
 
 
 def run_blender_script(script: str, job: dict, source: Path, timeout: float | None = None) -> dict:
@@ -34,7 +48,13 @@ def run_blender_script(script: str, job: dict, source: Path, timeout: float | No
         cmd = [sys.executable, str(SCRIPTS / f"{script}.py"), str(job_path)]
         log.debug("blender child: %s", " ".join(cmd))
         try:
-            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+            proc = subprocess.run(
+                cmd,
+                capture_output=True,
+                text=True,
+                timeout=timeout,
+                preexec_fn=partial(_die_with_parent, os.getpid()),
+            )
         except subprocess.TimeoutExpired:
             raise BakeError(
                 source, f"Blender script {script} timed out after {timeout} s"

@@ -36,6 +36,7 @@ from runtime.bakeset import sha256_file
 from . import step_cache
 from .errors import BakeError
 from .publish import check_scene_name, publish, scene_lock
+from .snapshot import blend_snapshot
 
 log = logging.getLogger(__name__)
 
@@ -188,12 +189,15 @@ def bake(
     if not blend.is_file():
         raise BakeError(blend, "file not found")
     check_scene_name(blend.stem, blend)
-    with scene_lock(baked_root, blend.stem):
-        return _bake_locked(blend, baked_root, profile, only, force, on_step, progress_factory)
+    with scene_lock(baked_root, blend.stem), blend_snapshot(blend) as snapshot:
+        return _bake_locked(
+            blend, snapshot, baked_root, profile, only, force, on_step, progress_factory
+        )
 
 
 def _bake_locked(
     blend: Path,
+    snapshot: Path,
     baked_root: Path,
     profile: str,
     only: str | None,
@@ -202,7 +206,7 @@ def _bake_locked(
     progress_factory: Callable[[str], Callable[[float], None]] | None,
 ) -> BakeReport:
     scene = blend.stem
-    blend_sha = sha256_file(blend)
+    blend_sha = sha256_file(snapshot)  # every step opens the snapshot, so this is what is baked
     cache_root = baked_root / ".cache" / scene
     names = STEP_NAMES
     if only is not None:
@@ -230,7 +234,7 @@ def _bake_locked(
         if on_step:
             on_step(name, "running")
         ctx_args = dict(
-            blend=blend,
+            blend=snapshot,
             scene=scene,
             deps={d: results[d] for d in module.DEPENDS},
             progress=progress_factory(name) if progress_factory else (lambda f: None),

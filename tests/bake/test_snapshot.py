@@ -1,0 +1,63 @@
+"""The .blend is copied once at the start of a bake and every step opens the copy: saving the
+source mid-bake neither mixes versions in the published set nor stores one version's results
+under the other's cache key. Cheap steps (tests/bake/cheap_steps/) stand in for Blender's."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+
+import pytest
+
+from bake.errors import BakeError
+from runtime.bakeset import BakedSet
+from tests.bake import cheap_bake as cheap
+from tests.bake.cheap_steps import copy_blend
+
+
+def _published(root) -> bytes:
+    return BakedSet(root / "cabin").path("blend/copy.bin").read_bytes()
+
+
+def test_saving_the_blend_mid_bake_changes_nothing_the_bake_publishes(tmp_path, monkeypatch):
+    blend = tmp_path / "src" / "cabin.blend"
+    blend.parent.mkdir()
+    blend.write_bytes(b"version A")
+    root = tmp_path / "baked"
+    real_run = copy_blend.run
+
+    def run_while_saving(ctx, options):
+        blend.write_bytes(b"version B")  # the artist saves while the bake runs
+        return real_run(ctx, options)
+
+    with monkeypatch.context() as mp:
+        mp.setattr(copy_blend, "run", run_while_saving)
+        cheap.cheap_bake(blend, root)
+    assert _published(root) == b"version A"
+    manifest = json.loads((root / "cabin" / "manifest.json").read_text())
+    assert manifest["source"] == {
+        "file": "cabin.blend",
+        "sha256": hashlib.sha256(b"version A").hexdigest(),
+    }
+    assert sorted(p.name for p in blend.parent.iterdir()) == ["cabin.blend"]  # copy removed
+
+    blend.write_bytes(b"version A")  # back to A: everything is A's, from the cache
+    again = cheap.cheap_bake(blend, root)
+    assert all(r.cached for r in again.results) and _published(root) == b"version A"
+    blend.write_bytes(b"version B")  # B was never baked: it runs
+    third = cheap.cheap_bake(blend, root)
+    assert not any(r.cached for r in third.results) and _published(root) == b"version B"
+
+
+def test_errors_name_the_source_not_the_copy(tmp_path, monkeypatch):
+    blend = tmp_path / "cabin.blend"
+    blend.write_bytes(b"x")
+
+    def fail(ctx, options):
+        raise BakeError(ctx.blend, f"no sun lamp in {ctx.blend.name}")
+
+    monkeypatch.setattr(copy_blend, "run", fail)
+    with pytest.raises(BakeError) as info:
+        cheap.cheap_bake(blend, tmp_path / "baked")
+    assert str(info.value) == f"{blend}: no sun lamp in cabin.blend"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["baked", "cabin.blend"]
