@@ -125,3 +125,64 @@ def test_ktx2_bytes(seeds, tmp_path, data):
 @given(tail=st.binary(max_size=512))
 def test_ktx2_random_after_identifier(tmp_path, tail):
     _read(tmp_path, IDENTIFIER + tail)
+
+
+@FUZZ
+@given(data=st.data())
+def test_cube_upload_of_fuzzed_files(seeds, gl_ctx, tmp_path, data):
+    """Through to the GPU: the cube seed with its size, face and level words overwritten either
+    uploads a cube of the declared size or raises KTX2Error; never a crash or a GL error (the
+    gl_ctx fixture fails the test on one)."""
+    from runtime.ibl_textures import load_cubemap
+
+    raw = seeds[1]
+    fields = list(HEADER.unpack_from(raw))
+    # Small values first: sizes whose byte count still fits the seed's data (4x1 with one
+    # level holds as many texels as 2x2) are the ones only the shape checks can refuse.
+    for i in (3, 4, 7, 8):  # pixelWidth, pixelHeight, faceCount, levelCount
+        fields[i] = data.draw(
+            st.sampled_from([fields[i], 0, 1, 2, 4, 6]) | st.integers(0, 2**32 - 1)
+        )
+    path = tmp_path / "fuzz.ktx2"
+    path.write_bytes(HEADER.pack(*fields) + raw[HEADER.size :])
+    try:
+        tex = load_cubemap(gl_ctx, path)
+    except KTX2Error as exc:
+        assert str(exc).startswith(f"{path}: ") and "\n" not in str(exc), str(exc)
+        return
+    try:
+        assert tex.size == (fields[3], fields[4]) and fields[3] == fields[4]
+    finally:
+        tex.release()
+
+
+@FUZZ
+@given(
+    shape=st.tuples(st.integers(0, 7), st.integers(0, 9), st.integers(0, 9), st.integers(0, 5)),
+    levels=st.integers(1, 5),
+    dtype=st.sampled_from(["float16", "float32", "float64", "uint8"]),
+)
+def test_cube_upload_of_arbitrary_arrays(gl_ctx, shape, levels, dtype):
+    """upload_cube_levels on any level list: a texture exactly when every level is
+    (6, s >> i, s >> i, C) of one float dtype, KTX2Error otherwise (before any GL call)."""
+    from runtime.ibl_textures import upload_cube_levels
+
+    arrays = [
+        np.zeros((shape[0], max(shape[1] >> i, 1), max(shape[2] >> i, 1), shape[3]), dtype)
+        for i in range(levels)
+    ]
+    valid = (
+        shape[0] == 6
+        and shape[1] == shape[2] >= 1
+        and shape[3] in (2, 3, 4)
+        and dtype in ("float16", "float32")
+        and levels <= shape[1].bit_length()
+    )
+    try:
+        tex = upload_cube_levels(gl_ctx, arrays, "fuzz")
+    except KTX2Error as exc:
+        assert not valid, str(exc)
+        assert str(exc).startswith("fuzz: ")
+        return
+    tex.release()
+    assert valid
