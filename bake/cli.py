@@ -101,6 +101,15 @@ def main(argv: list[str] | None = None) -> int:
             progress.stop()
             print(f"seacabin-bake: error: {exc}", file=sys.stderr)  # noqa: T201 - one line, unwrapped
             return 2
+        except OSError as exc:  # a full disk, a folder that vanished: the file and the reason
+            progress.stop()
+            where = exc.filename or args.out
+            print(f"seacabin-bake: error: {where}: {exc.strerror or exc}", file=sys.stderr)  # noqa: T201
+            return 2
+        except KeyboardInterrupt:  # the step's and the publish's partial work is already gone
+            progress.stop()
+            print("seacabin-bake: interrupted; the last published set is intact", file=sys.stderr)  # noqa: T201
+            return 130
     table = Table(title=f"bake {args.blend.name} ({args.profile})")
     for column in ("step", "status", "seconds", "files"):
         table.add_column(column)

@@ -1,7 +1,8 @@
 """Bake with the cheap steps (tests/bake/cheap_steps/) in place of the real ones.
 
-In-process: `cheap_bake(blend, root)`. As a child process, for the race tests:
-    python -m tests.bake.cheap_bake BLEND ROOT   (exit 0, or 2 with one line on stderr)
+In-process: `cheap_bake(blend, root)`. As a child process, for the race tests, the real CLI
+(bake/cli.py) running the cheap steps:
+    python -m tests.bake.cheap_bake BLEND ROOT
 """
 
 from __future__ import annotations
@@ -13,7 +14,6 @@ from pathlib import Path
 import pytest
 
 from bake import pipeline
-from bake.errors import BakeError
 
 CHEAP_STEPS = ("copy_blend", "summary")
 
@@ -30,12 +30,12 @@ def cheap_bake(blend: Path, root: Path, **kw) -> pipeline.BakeReport:
 
 
 def main(argv: list[str]) -> int:
-    try:
-        cheap_bake(Path(argv[0]), Path(argv[1]))
-    except BakeError as exc:
-        print(f"cheap_bake: error: {exc}", file=sys.stderr)
-        return 2
-    return 0
+    from bake import cli
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(pipeline, "STEP_NAMES", CHEAP_STEPS)
+        mp.setattr(pipeline, "load_step", _load_cheap)
+        return cli.main([argv[0], "--out", argv[1], "--profile", "preview"])
 
 
 if __name__ == "__main__":

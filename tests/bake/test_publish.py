@@ -8,8 +8,11 @@ and the publish, which they exercise exactly as the Blender steps do.
 from __future__ import annotations
 
 import hashlib
+import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -109,3 +112,36 @@ def test_concurrent_bakes_of_one_and_of_two_scenes_never_lose_a_set(tmp_path):
         assert _published(root, "cabin-night") == b"night %d" % i, f"round {i}"
     leftovers = [p.name for p in (root / ".builds").iterdir() if p.name.startswith(".tmp-")]
     assert not leftovers
+
+
+def test_ctrl_c_mid_step_exits_130_in_one_line_and_leaves_nothing_behind(tmp_path):
+    root = tmp_path / "baked"
+    blend = _blend(tmp_path / "src" / "cabin.blend", b"v1")
+    cheap_bake(blend, root)
+    blend.write_bytes(b"v2")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "tests.bake.cheap_bake", str(blend), str(root)],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "CHEAP_STEP_SECONDS": "60"},
+    )
+    step_tmp = root / ".cache" / "cabin" / "copy_blend"
+    try:
+        for _ in range(600):
+            if list(step_tmp.glob(".tmp-*")):
+                break
+            time.sleep(0.05)
+        assert list(step_tmp.glob(".tmp-*")), "the step never started"
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130
+    assert err.strip().splitlines() == [
+        "seacabin-bake: interrupted; the last published set is intact"
+    ]
+    assert _published(root, "cabin") == b"v1"
+    assert not list(step_tmp.glob(".tmp-*"))
+    assert sorted(p.name for p in blend.parent.iterdir()) == ["cabin.blend"]  # no snapshot left

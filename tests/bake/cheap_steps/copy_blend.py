@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import os
 import time
 from dataclasses import dataclass
 
@@ -22,7 +23,8 @@ PROFILES = {"preview": Options(), "final": Options()}
 
 def run(ctx, options: Options) -> dict:
     data = ctx.blend.read_bytes()
-    time.sleep(options.delay)
+    # The interrupt test makes the step long enough to be interrupted inside it.
+    time.sleep(float(os.environ.get("CHEAP_STEP_SECONDS", options.delay)))
     (ctx.out_dir / "blend").mkdir()
     (ctx.out_dir / "blend" / "copy.bin").write_bytes(data)
     return {"sha256": hashlib.sha256(data).hexdigest(), "bytes": len(data)}
