@@ -97,6 +97,11 @@ def _progress_bar(label: str):
     return bar, lambda fraction: bar.update(task, completed=fraction)
 
 
+# float32 RGBA faces of 2048 px are 400 MB while prefiltering; larger would not fit the memory a
+# bake may use, and the viewer reads faces up to 8192 px only.
+MAX_ENV_SIZE = 2048
+
+
 def _setup_logging() -> None:
     if not logging.getLogger().handlers:  # the standalone tools print their one summary line
         logging.basicConfig(level=logging.INFO, format="%(message)s")
@@ -114,8 +119,10 @@ def env_main(argv: list[str]) -> int:
     _setup_logging()
     from runtime.gl import create_headless_context
 
-    if args.size < 1 or args.size & (args.size - 1):
-        raise BakeError(args.panorama, f"--size {args.size} is not a power of two")
+    if args.size < 1 or args.size & (args.size - 1) or args.size > MAX_ENV_SIZE:
+        raise BakeError(
+            args.panorama, f"--size {args.size} is not a power of two in 1..{MAX_ENV_SIZE}"
+        )
     if not 1 <= args.samples <= MAX_SAMPLES:
         raise BakeError(args.panorama, f"--samples {args.samples} is not in 1..{MAX_SAMPLES}")
     t0 = time.perf_counter()

@@ -13,6 +13,7 @@ import json
 import numpy as np
 import pytest
 
+from bake.errors import BakeError
 from bake.formats.ktx2 import read_ktx2
 from bake.ibl import cubemap
 from bake.ibl.commands import env_main
@@ -170,3 +171,10 @@ def test_env_command_writes_the_set(tmp_path):
     sh = json.loads((out / "sh9.json").read_text())
     assert sh["radiance"][0] == pytest.approx([c * np.sqrt(4 * np.pi)] * 3, rel=1e-6)
     assert sh["irradiance"][0] == pytest.approx([c * np.sqrt(4 * np.pi)] * 3, rel=1e-6)
+
+
+@pytest.mark.parametrize("size", ["65536", "4096", "3", "0"])
+def test_env_refuses_a_cube_size_out_of_bounds_before_reading_anything(tmp_path, size):
+    # The panorama does not exist: the size must be refused first, without allocating it.
+    with pytest.raises(BakeError, match=rf"--size {size} is not a power of two in 1..2048"):
+        env_main([str(tmp_path / "none.exr"), "--out", str(tmp_path / "env"), "--size", size])
