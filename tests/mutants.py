@@ -29,6 +29,13 @@ CUBE_MIPS = "tests/runtime/test_cube_mips.py"
 INTEGRITY = "tests/bake/test_hash_and_cache.py"
 TEXTURE_SCALE = "tests/runtime/test_texture_scale.py"
 VIEWER_KEYS = "tests/runtime/test_viewer_keys.py"
+PUBLISH = "tests/bake/test_publish.py"
+STEP_CACHE = "tests/bake/test_step_cache.py"
+SNAPSHOT = "tests/bake/test_snapshot.py"
+BLENDER_CHILD = "tests/bake/test_blender_child.py"
+HOSTILE_CUBES = "tests/runtime/test_hostile_cubemaps.py"
+HOSTILE_IMAGES = "tests/runtime/test_hostile_images.py"
+CONTAINMENT = "tests/runtime/test_containment.py"
 
 
 @dataclass(frozen=True)
@@ -150,8 +157,8 @@ MUTANTS = (
     ),
     Mutant(
         "cache-reused-after-edit",
-        "bake/pipeline.py",
-        'if not _files_match(cache_dir, meta["files"]):',
+        "bake/step_cache.py",
+        "if not path.is_file() or sha256_file(path) != digest:",
         "if False:",
         (INTEGRITY,),
     ),
@@ -210,6 +217,104 @@ MUTANTS = (
         "float ao = 1.0 + u_occlusion_strength * (texture(occlusion_tex, v_uv).r - 1.0);",
         "float ao = 1.0;",
         (SHADING,),
+    ),
+    Mutant(
+        "publish-deletes-by-prefix",
+        "bake/publish.py",
+        "if build_re.fullmatch(old.name) and old.name not in keep:",
+        'if old.name.startswith(scene + "-") and old.name not in keep:',
+        (PUBLISH,),
+    ),
+    Mutant(
+        "publish-ignores-readers",
+        "bake/publish.py",
+        "                return  # held by a reader; a later publish removes it",
+        "                pass",
+        (PUBLISH,),
+    ),
+    Mutant(
+        "scene-name-unchecked",
+        "bake/publish.py",
+        "    if not SCENE_NAME.fullmatch(scene):",
+        "    if False:",
+        (PUBLISH,),
+    ),
+    Mutant(
+        "cache-data-not-hashed",
+        "bake/step_cache.py",
+        'if meta["digest"] != _digest(key, files, data):',
+        "if False:",
+        (STEP_CACHE,),
+    ),
+    Mutant(
+        "cache-names-not-confined",
+        "bake/step_cache.py",
+        "        problem = _name_problem(entry, rel)",
+        "        problem = None",
+        (STEP_CACHE,),
+    ),
+    Mutant(
+        "blend-not-snapshotted",
+        "bake/pipeline.py",
+        "            blend=snapshot,",
+        "            blend=blend,",
+        (SNAPSHOT,),
+    ),
+    Mutant(
+        "blender-child-outlives-bake",
+        "bake/blender.py",
+        "                preexec_fn=partial(_die_with_parent, os.getpid()),\n",
+        "",
+        (BLENDER_CHILD,),
+    ),
+    Mutant(
+        "cube-face-shape-unchecked",
+        "runtime/ibl_textures.py",
+        "    _check_cube_levels(levels, str(source))",
+        "    pass",
+        (HOSTILE_CUBES,),
+    ),
+    Mutant(
+        "cube-face-not-square-read",
+        "runtime/ibl_textures.py",
+        "    if faces == 6 and width != height:",
+        "    if False:",
+        (HOSTILE_CUBES,),
+    ),
+    Mutant(
+        "exr-decoded-before-size-check",
+        "runtime/image_files.py",
+        "        _check_size(path, what, w, h, 4 * c)",
+        "        pass",
+        (HOSTILE_IMAGES,),
+    ),
+    Mutant(
+        "float-maps-not-finite-checked",
+        "runtime/image_files.py",
+        "    if not np.isfinite(pixels).all():",
+        "    if False:",
+        (HOSTILE_IMAGES,),
+    ),
+    Mutant(
+        "containment-by-string-prefix",
+        "runtime/bakeset.py",
+        "        if not path.is_relative_to(self.root):",
+        "        if not str(path).startswith(str(self.root)):",
+        (CONTAINMENT,),
+    ),
+    Mutant(
+        "gltf-files-not-confined-to-manifest",
+        "runtime/scene.py",
+        "load_model(gltf_path, confine=bakeset.listed)",
+        "load_model(gltf_path)",
+        (CONTAINMENT,),
+    ),
+    Mutant(
+        "reader-follows-the-link",
+        "runtime/bakeset.py",
+        "        self.root, self._manifest_fd = _open_pinned(given)",
+        "        _, self._manifest_fd = _open_pinned(given)\n        self.root = given",
+        (CONTAINMENT, PUBLISH),
     ),
     Mutant(
         "texture-scale-zero-read-as-one",
