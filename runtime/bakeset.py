@@ -112,7 +112,10 @@ class BakedSet:
             self._manifest_fd = None
 
     def __del__(self) -> None:
-        self.close()
+        try:
+            self.close()
+        except OSError:  # at interpreter exit the descriptor may already be closed
+            pass
 
     def listed(self, path: Path) -> Path:
         """`path` resolved, if it is a file the manifest names (and so one verify() hashed)."""
