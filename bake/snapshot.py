@@ -41,7 +41,7 @@ def blend_snapshot(source: Path) -> Iterator[Path]:
         log.warning("%s: folder not writable; relative paths in the file will not resolve", source)
         shutil.copyfile(source, copy)
     except OSError as exc:
-        raise BakeError(source, f"cannot be read ({exc.strerror})") from None
+        raise BakeError(source, f"cannot be copied for the bake ({exc.strerror})") from None
     try:
         yield copy
     except BakeError as exc:

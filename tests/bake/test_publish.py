@@ -145,3 +145,36 @@ def test_ctrl_c_mid_step_exits_130_in_one_line_and_leaves_nothing_behind(tmp_pat
     assert _published(root, "cabin") == b"v1"
     assert not list(step_tmp.glob(".tmp-*"))
     assert sorted(p.name for p in blend.parent.iterdir()) == ["cabin.blend"]  # no snapshot left
+
+
+def test_a_full_disk_while_publishing_is_one_line_and_leaves_no_staging_folder(
+    tmp_path, monkeypatch, capsys
+):
+    import errno
+    import shutil as real_shutil
+
+    from bake import publish
+    from tests.bake.cheap_bake import main as cheap_cli
+
+    root = tmp_path / "baked"
+    blend = _blend(tmp_path / "src" / "cabin.blend", b"v1")
+    cheap_bake(blend, root)
+    blend.write_bytes(b"v2")
+    copied = []
+    copyfile = real_shutil.copyfile
+
+    def copy_until_full(src, dst):
+        if ".builds" in Path(dst).parts and copied:  # the build's second file: the disk is full
+            raise OSError(errno.ENOSPC, "No space left on device", str(dst))
+        copied.append(dst)
+        return copyfile(src, dst)
+
+    monkeypatch.setattr(publish.shutil, "copyfile", copy_until_full)
+    capsys.readouterr()
+    assert cheap_cli([str(blend), str(root)]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("seacabin-bake: error: "), lines
+    assert lines[0].endswith(": No space left on device") and str(root) in lines[0]
+    assert _published(root, "cabin") == b"v1"
+    assert not [p for p in (root / ".builds").iterdir() if p.name.startswith(".tmp-")]
+    assert sorted(p.name for p in blend.parent.iterdir()) == ["cabin.blend"]
