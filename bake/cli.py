@@ -99,7 +99,8 @@ def main(argv: list[str] | None = None) -> int:
             )
         except BakeError as exc:
             progress.stop()
-            print(f"seacabin-bake: error: {exc}", file=sys.stderr)  # noqa: T201 - one line, unwrapped
+            for line in str(exc).splitlines():  # one line per problem, unwrapped
+                print(f"seacabin-bake: error: {line}", file=sys.stderr)  # noqa: T201
             return 2
         except OSError as exc:  # a full disk, a folder that vanished: the file and the reason
             progress.stop()

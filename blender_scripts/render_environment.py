@@ -25,6 +25,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 import bpy  # noqa: E402
 from job import JobError, main, open_blend, report  # noqa: E402
 from mathutils import Vector  # noqa: E402 - importable only once bpy is loaded
+from sun_disc import disc_irradiance  # noqa: E402
 
 PHYSICAL_SKIES = ("MULTIPLE_SCATTERING", "SINGLE_SCATTERING", "NISHITA")  # best first
 SKY_FIELDS = ("altitude", "air_density", "aerosol_density", "ozone_density", "sun_intensity")
@@ -57,13 +58,17 @@ def resolve_sky(scene, job: dict) -> dict:
     from_blend = blend_sky(scene)
     settings.update(from_blend or {})
     settings["source"] = "blend world" if from_blend else "defaults"
-    if settings.get("strength") is None:
-        settings["strength"] = job["sun"]["strength"] * job["sky_per_sun_irradiance"]
     available = _sky_types()
     if settings["sky_type"] not in available:
         best = next(t for t in PHYSICAL_SKIES if t in available)
         report(f"sky type {settings['sky_type']} is not in this Blender; using {best}")
         settings["sky_type"] = best
+    if settings.get("strength") is None:
+        # Balance sky and sun for this sun's elevation: the disc at strength 1, measured.
+        disc = disc_irradiance(settings, job["sun"])
+        settings["strength"] = job["sun"]["strength"] / disc[0]
+        settings["disc_irradiance"] = disc
+        report(f"sky strength {settings['strength']:.4g}: disc irradiance {disc[0]:.4g} W/m²")
     return settings
 
 
@@ -217,7 +222,8 @@ def run_sky(job: dict) -> dict:
     scene = bpy.data.scenes.new("seacabin_sky")  # world, sea and sun lamp: no cabin geometry
     configure_cycles(scene, job["render"])
     pos = job["position"]
-    add_sea(scene.collection, job["sea"], pos[:2])
+    if job["sea"] is not None:  # no sea marker: no sea
+        add_sea(scene.collection, job["sea"], pos[:2])
     add_sun_lamp(scene.collection, job["sun"])
     add_panorama_camera(scene).location = pos
     scene.world = build_world(settings, job["sun"], False, job["render"]["world_map"])
@@ -241,7 +247,8 @@ def run_probes(job: dict) -> dict:
     probes = job["probes"]
     cx = sum(p["position"][0] for p in probes) / len(probes)
     cy = sum(p["position"][1] for p in probes) / len(probes)
-    add_sea(scene.collection, job["sea"], (cx, cy))
+    if job["sea"] is not None:
+        add_sea(scene.collection, job["sea"], (cx, cy))
     camera = add_panorama_camera(scene)
     for probe in probes:
         camera.location = probe["position"]
