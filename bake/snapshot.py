@@ -17,12 +17,14 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from .errors import BakeError
+from .errors import BakeError, BakeErrors
 
 log = logging.getLogger(__name__)
 
 
 def _as_source(exc: BakeError, copy: Path, source: Path) -> BakeError:
+    if isinstance(exc, BakeErrors):  # several problems: each one's file mapped back
+        return BakeErrors([_as_source(e, copy, source) for e in exc.errors])
     path = source if exc.path == copy else exc.path
     problem = exc.problem.replace(str(copy), str(source)).replace(copy.name, source.name)
     return BakeError(path, problem)

@@ -61,3 +61,19 @@ def test_errors_name_the_source_not_the_copy(tmp_path, monkeypatch):
         cheap.cheap_bake(blend, tmp_path / "baked")
     assert str(info.value) == f"{blend}: no sun lamp in cabin.blend"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["baked", "cabin.blend"]
+
+
+def test_every_one_of_several_errors_names_the_source(tmp_path, monkeypatch):
+    from bake.errors import BakeErrors
+
+    blend = tmp_path / "cabin.blend"
+    blend.write_bytes(b"x")
+
+    def fail(ctx, options):
+        raise BakeErrors([BakeError(ctx.blend, "no camera"), BakeError(ctx.blend, "two suns")])
+
+    monkeypatch.setattr(copy_blend, "run", fail)
+    with pytest.raises(BakeErrors) as info:
+        cheap.cheap_bake(blend, tmp_path / "baked")
+    assert str(info.value).splitlines() == [f"{blend}: no camera", f"{blend}: two suns"]
+    assert info.value.path == blend
