@@ -2,8 +2,9 @@
 
 bake/steps/shadow.py lists one cube per lamp under the shadow step's "lamps" (bake/lamp_cubes.py
 documents the layout). Lamps are matched to the scene's by name; a lamp without a cube, or a set
-baked before lamps had cubes, lights unshadowed. Every sampler of the array gets its own unit
-and a texture (a 1x1 "nothing here" cube where a lamp has none), as GL requires.
+baked before lamps had cubes, lights unshadowed. All cubes go into one 2D texture array, six
+layers a lamp in the cube-face order, which runtime/shaders/cube_face.glsl samples as a cube:
+one sampler and one texture unit however many lamps there are.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from .shadow_map import poisson_disk, read_depth_exr
 
 log = logging.getLogger(__name__)
 
-FIRST_UNIT = 10  # above the PBR, IBL, sun shadow (8) and emissive (9) units
+UNIT = 10  # above the PBR, IBL, sun shadow (8) and emissive (9) units
 MAX_LAMPS = 8  # runtime/shaders/lamp_shadow.glsl LAMP_SHADOW_MAX
 FILTER_TAPS = 16  # runtime/shaders/lamp_shadow.glsl LAMP_FILTER_TAPS
 _NOTHING = 1.0e4  # metres, as bake/lamp_cubes.py EMPTY
@@ -27,29 +28,30 @@ _NOTHING = 1.0e4  # metres, as bake/lamp_cubes.py EMPTY
 
 @dataclass
 class LampShadows:
-    cubes: list[moderngl.TextureCube]  # MAX_LAMPS, unused slots hold the 1x1 empty cube
-    shadowed: list[bool]
+    faces: moderngl.TextureArray  # (n, n, 6 * cubes); one "nothing here" texel when none
+    layer: list[int]  # MAX_LAMPS: first layer of each lamp's cube, -1 where it has none
     radius: list[float]
     texel_angle: float
 
     def release(self) -> None:
-        for cube in set(self.cubes):
-            cube.release()
+        self.faces.release()
 
 
-def _cube(ctx: moderngl.Context, faces: np.ndarray) -> moderngl.TextureCube:
-    n = faces.shape[1]
-    tex = ctx.texture_cube((n, n), 1, np.ascontiguousarray(faces, np.float32).tobytes(), dtype="f4")
+def _faces(ctx: moderngl.Context, faces: np.ndarray) -> moderngl.TextureArray:
+    """(layers, n, n) float32 rows in OpenGL order -> an R32F array, nearest, clamped."""
+    layers, n = faces.shape[0], faces.shape[1]
+    data = np.ascontiguousarray(faces, np.float32).tobytes()
+    tex = ctx.texture_array((n, n, layers), 1, data, dtype="f4")
     tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+    tex.repeat_x = tex.repeat_y = False
     return tex
 
 
 def load_lamp_shadows(ctx: moderngl.Context, bakeset: BakedSet, lamps: list) -> LampShadows:
     entries = bakeset.step("shadow").get("lamps", []) if bakeset.has_step("shadow") else []
     by_name = {e["name"]: e for e in entries}
-    empty = _cube(ctx, np.full((6, 1, 1), _NOTHING, np.float32))
-    cubes, shadowed, radius = [empty] * MAX_LAMPS, [False] * MAX_LAMPS, [0.0] * MAX_LAMPS
-    texel_angle = 0.0
+    cubes: list[np.ndarray] = []
+    layer, radius = [-1] * MAX_LAMPS, [0.0] * MAX_LAMPS
     for i, lamp in enumerate(lamps[:MAX_LAMPS]):
         entry = by_name.get(lamp.name)
         if entry is None:
@@ -61,20 +63,23 @@ def load_lamp_shadows(ctx: moderngl.Context, bakeset: BakedSet, lamps: list) -> 
         stacked = read_depth_exr(path)[::-1]
         if stacked.shape != (6 * n, n):
             raise BakedSetError(path, f"lamp cube is {stacked.shape}, manifest says 6x{n}x{n}")
-        cubes[i] = _cube(ctx, stacked.reshape(6, n, n))
-        shadowed[i], radius[i] = True, float(entry["radius"])
-        texel_angle = 2.0 / n
-    return LampShadows(cubes, shadowed, radius, texel_angle)
+        if cubes and cubes[0].shape != stacked.shape:
+            raise BakedSetError(path, f"lamp cube is {n}², the first lamp's {cubes[0].shape[1]}²")
+        layer[i], radius[i] = 6 * len(cubes), float(entry["radius"])
+        cubes.append(stacked)
+    if not cubes:
+        return LampShadows(_faces(ctx, np.full((1, 1, 1), _NOTHING, np.float32)), layer, radius, 0)
+    n = cubes[0].shape[1]
+    return LampShadows(_faces(ctx, np.concatenate(cubes).reshape(-1, n, n)), layer, radius, 2 / n)
 
 
 def bind_lamp_shadows(program: moderngl.Program, shadows: LampShadows, enabled: bool) -> None:
-    if program.get("u_lamp_shadowed", None) is None:
+    if program.get("u_lamp_layer", None) is None:
         return
-    for i, cube in enumerate(shadows.cubes):
-        cube.use(FIRST_UNIT + i)
-    program["u_lamp_shadow"].write(np.arange(FIRST_UNIT, FIRST_UNIT + MAX_LAMPS, dtype="i4"))
-    on = [bool(s and enabled) for s in shadows.shadowed]
-    program["u_lamp_shadowed"].write(np.array(on, "i4").tobytes())
+    shadows.faces.use(UNIT)
+    program["u_lamp_shadows"] = UNIT
+    layer = [first if enabled else -1 for first in shadows.layer]
+    program["u_lamp_layer"].write(np.array(layer, "i4").tobytes())
     program["u_lamp_radius"].write(np.array(shadows.radius, "f4").tobytes())
     program["u_lamp_texel_angle"] = shadows.texel_angle
     program["u_lamp_poisson"].write(poisson_disk()[:FILTER_TAPS].tobytes())

@@ -10,6 +10,7 @@
 #ifndef LAMP_SHADOW_GLSL
 #define LAMP_SHADOW_GLSL
 #include "shadow.glsl"
+#include "cube_face.glsl"
 #ifdef FRAGMENT_SHADER
 
 const int LAMP_SHADOW_MAX = 8;          // runtime/scene.py MAX_LAMPS
@@ -17,15 +18,22 @@ const int LAMP_SEARCH_TAPS = 12;
 const int LAMP_FILTER_TAPS = 16;
 const float LAMP_MAX_ANGLE = 0.35;      // radians: caps the search and the filter
 
-uniform samplerCube u_lamp_shadow[LAMP_SHADOW_MAX];  // R32F radial distance (m), nearest
-uniform bool u_lamp_shadowed[LAMP_SHADOW_MAX];       // false: no cube, the lamp is unshadowed
+uniform sampler2DArray u_lamp_shadows;  // R32F radial distance (m), nearest; 6 layers a cube
+uniform int u_lamp_layer[LAMP_SHADOW_MAX];           // first layer of lamp i's cube; -1: none
 uniform float u_lamp_radius[LAMP_SHADOW_MAX];        // metres
 uniform float u_lamp_texel_angle;                    // radians per cube texel (2 / size)
 uniform vec2 u_lamp_poisson[LAMP_FILTER_TAPS];       // unit disk, centre first
 
+// Distance (m) from the lamp to the first surface along direction r, from its cube's layers.
+float lamp_distance(int first_layer, vec3 r) {
+    vec3 c = cube_face_coord(r);
+    return texture(u_lamp_shadows, vec3(c.xy, float(first_layer) + c.z)).r;
+}
+
 // 0..1: how much of lamp i reaches `world` (geometric normal Ng facing the viewer).
 float lamp_visibility(int i, vec3 lamp_pos, vec3 world, vec3 Ng) {
-    if (!u_lamp_shadowed[i]) return 1.0;
+    int layer = u_lamp_layer[i];
+    if (layer < 0) return 1.0;
     float texel = distance(world, lamp_pos) * u_lamp_texel_angle;  // metres per texel here
     vec3 dir = world + Ng * (1.5 * texel) - lamp_pos;  // normal offset against acne
     float dr = length(dir);
@@ -41,19 +49,22 @@ float lamp_visibility(int i, vec3 lamp_pos, vec3 world, vec3 Ng) {
     float blockers = 0.0;
     for (int k = 0; k < LAMP_SEARCH_TAPS; ++k) {
         vec2 o = rot * u_lamp_poisson[k] * LAMP_MAX_ANGLE;
-        float s = texture(u_lamp_shadow[i], dir + T * o.x + B * o.y).r;
+        float s = lamp_distance(layer, dir + T * o.x + B * o.y);
         if (s < ref && length(o) <= R * (dr - s) / (s * dr) + u_lamp_texel_angle) {
             blocker_sum += s;
             blockers += 1.0;
         }
     }
     if (blockers == 0.0) return 1.0;
+    // Every search tap blocked: the umbra (the filter disk lies inside the search disk), so the
+    // filter taps are skipped there, as PCSS implementations commonly do.
+    if (blockers == float(LAMP_SEARCH_TAPS)) return 0.0;
     float db = blocker_sum / blockers;
     float angle = clamp(R * (dr - db) / (db * dr), u_lamp_texel_angle, LAMP_MAX_ANGLE);
     float lit = 0.0;
     for (int k = 0; k < LAMP_FILTER_TAPS; ++k) {
         vec2 o = rot * u_lamp_poisson[k] * angle;
-        lit += step(ref, texture(u_lamp_shadow[i], dir + T * o.x + B * o.y).r);
+        lit += step(ref, lamp_distance(layer, dir + T * o.x + B * o.y));
     }
     return lit / float(LAMP_FILTER_TAPS);
 }
