@@ -36,6 +36,9 @@ BLENDER_CHILD = "tests/bake/test_blender_child.py"
 HOSTILE_CUBES = "tests/runtime/test_hostile_cubemaps.py"
 HOSTILE_IMAGES = "tests/runtime/test_hostile_images.py"
 CONTAINMENT = "tests/runtime/test_containment.py"
+CUBE_FACE = "tests/runtime/test_cube_face.py"
+LAMP_CUBES = "tests/bake/test_lamp_cubes.py"
+FIXTURE_ROOM = "tests/e2e/test_fixture_room_fidelity.py"
 
 
 @dataclass(frozen=True)
@@ -322,6 +325,27 @@ MUTANTS = (
         '        scale = getattr(info, "scale", None)\n        if scale is None:',
         '        scale = getattr(info, "scale", None) or None\n        if not scale:',
         (TEXTURE_SCALE,),
+    ),
+    Mutant(
+        "cube-face-x-flipped",
+        "runtime/shaders/cube_face.glsl",
+        "sc = r.x >= 0.0 ? -r.z : r.z;",
+        "sc = r.x >= 0.0 ? r.z : -r.z;",
+        (CUBE_FACE,),
+    ),
+    Mutant(
+        "lamp-shadows-ignored",
+        "runtime/shaders/lamp_shadow.glsl",
+        "    if (layer < 0) return 1.0;",
+        "    return 1.0;",
+        (FIXTURE_ROOM,),
+    ),
+    Mutant(
+        "lamp-cube-inner-surfaces-cast",
+        "runtime/shaders/lamp_depth.glsl",
+        "    if (d < u_lamp_radius) discard;",
+        "",
+        (LAMP_CUBES,),
     ),
 )
 
