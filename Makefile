@@ -10,7 +10,8 @@ BIN := $(VENV)/bin
 SCENES := $(wildcard assets_src/*.blend)
 # preview: about a minute on 2 cores; final (1024² textures, 512² cubes, 4096² shadow map,
 # 128-sample probes) takes tens of minutes there. `make bake PROFILE=final` for the full quality.
-PROFILE ?= preview
+# Empty: seacabin-bake's own default profile (preview; see `seacabin-bake --help`).
+PROFILE ?=
 SIZE ?= 1280x720
 CAMERA ?= interior
 
@@ -37,7 +38,7 @@ scene: setup ## rebuild assets_src/cabin.blend from blender_scripts/build_cabin.
 	$(BIN)/python blender_scripts/build_cabin.py assets_src/cabin.blend
 
 bake: setup ## bake every assets_src/*.blend into baked/<scene>/ (PROFILE=final|preview)
-	@for blend in $(SCENES); do $(BIN)/seacabin-bake $$blend --profile $(PROFILE); done
+	@for blend in $(SCENES); do $(BIN)/seacabin-bake $$blend $(if $(PROFILE),--profile $(PROFILE)); done
 
 run: bake ## bake if needed, then open the viewer (no display: writes a flythrough)
 	$(BIN)/seacabin-view --baked baked/cabin

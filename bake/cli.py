@@ -18,7 +18,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, Ti
 from rich.table import Table
 
 from .errors import BakeError
-from .pipeline import STEP_NAMES, bake
+from .pipeline import DEFAULT_PROFILE, PROFILE_NAMES, bake, step_names
 
 TOOLS = {"env": "env_main", "brdf-lut": "brdf_lut_main"}
 
@@ -31,8 +31,13 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("blend", type=Path, help="source scene, e.g. assets_src/cabin.blend")
     p.add_argument("--out", type=Path, default=Path("baked"), help="baked root (default: baked)")
-    p.add_argument("--profile", choices=("preview", "final"), default="final")
-    p.add_argument("--only", choices=STEP_NAMES, help="run only this step (and missing inputs)")
+    p.add_argument(
+        "--profile",
+        choices=PROFILE_NAMES,
+        default=DEFAULT_PROFILE,
+        help="quality of every step (default: %(default)s)",
+    )
+    p.add_argument("--only", choices=step_names(), help="run only this step (and missing inputs)")
     p.add_argument("--force", action="store_true", help="rerun steps even when cached")
     p.add_argument("-v", "--verbose", action="store_true")
     return p

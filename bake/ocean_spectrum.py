@@ -23,18 +23,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from runtime.contract import DEFAULT_WIND_SPEED
+
 GRAVITY = 9.81  # m/s^2
 PHILLIPS_ALPHA = 0.0081  # Phillips' equilibrium-range constant (Phillips 1958)
+
+
+SPECTRA = ("phillips", "jonswap")
 
 
 @dataclass(frozen=True)
 class SeaState:
     """What the spectrum needs; every field has the meaning given in the module docstring."""
 
-    wind_speed: float = 7.0  # m/s, U10
+    wind_speed: float = DEFAULT_WIND_SPEED  # m/s, U10
     wind_direction: tuple[float, float] = (1.0, 0.0)  # unit (x, z): where the wind blows to
     amplitude: float = 1.0  # multiplier on the physical spectrum level (1 = Phillips' alpha)
-    spectrum: str = "phillips"  # phillips | jonswap
+    spectrum: str = "phillips"  # one of SPECTRA
     suppression_length: float = 0.05  # l of exp(-k^2 l^2), metres (Tessendorf eq. 41)
     upwind: float = 0.25  # energy of waves running against the wind, relative to downwind
     fetch: float = 100_000.0  # m, JONSWAP only

@@ -1,11 +1,14 @@
 """The step graph: content-hashed, cached, atomic.
 
 A step is a module in bake/steps/ with
-    NAME: str, DEPENDS: tuple[str, ...], READS_BLEND: bool, SOURCES: tuple[Path, ...],
-    Options (frozen dataclass), PROFILES: dict[str, Options], run(ctx, options) -> dict.
-`run` writes its files into ctx.out_dir and returns JSON data for the manifest.
+    NAME: str, DEPENDS: tuple[str, ...], READS_BLEND: bool,
+    Options (frozen dataclass), PROFILES: dict[str, Options], run(ctx, options) -> record.
+`run` writes its files into ctx.out_dir and returns its record from runtime/contract.py, which
+the pipeline serialises as the step's manifest data (steps.<name>.data).
 
-A step's key hashes its own code (module + SOURCES), its options, the .blend bytes when it reads
+A step's key hashes its code (every repository file it is made of: the modules it imports,
+transitively, the shaders they name and include, the Blender scripts it runs; bake/code_deps.py
+finds them), its options, the .blend bytes when it reads
 the blend, and the *output* hashes of the steps it depends on, so a dependency that reruns with
 identical output does not rerun its dependents. Results live in baked/.cache/<scene>/<step>/<key>/,
 moved into place only when the step succeeds. The baked set is assembled from cached results in a
@@ -22,23 +25,29 @@ import inspect
 import json
 import logging
 import os
+import pkgutil
 import shutil
 import time
 import uuid
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cache
 from pathlib import Path
 from types import ModuleType
+from typing import TypeVar
 
 from runtime.bakeset import sha256_file
+from runtime.contract import SCHEMA_VERSION, BakedSetError, decode, encode
 
+from .code_deps import REPO, step_sources
 from .errors import BakeError
 
 log = logging.getLogger(__name__)
+R = TypeVar("R")
 
-SCHEMA_VERSION = 1
-# Order is a valid topological order of DEPENDS; bake/steps/<name>.py for each.
-STEP_NAMES = ("markers", "scene", "usd", "shadow", "ocean", "brdf_lut", "sky", "probes", "ibl")
+STEPS_DIR = Path(__file__).resolve().parent / "steps"  # one module per step
+PROFILE_NAMES = ("preview", "final")  # the keys of every step's PROFILES
+DEFAULT_PROFILE = "preview"  # about a minute for the cabin on 2 cores (CLI and Makefile default)
 
 
 @dataclass
@@ -64,6 +73,18 @@ class StepResult:
     def path(self, rel: str) -> Path:
         return self.dir / rel
 
+    def read(self, record: type[R]) -> R:
+        """This result's data as its runtime/contract.py record."""
+        return as_record(record, self.data, self.dir / "step.json", f"steps.{self.name}.data")
+
+
+def as_record(record: type[R], data, where: Path | str, key: str) -> R:
+    """`data` decoded as a contract record; a BakeError naming `where` and the key path."""
+    try:
+        return decode(record, data, where, key)
+    except BakedSetError as exc:
+        raise BakeError(exc.path, exc.problem) from None
+
 
 @dataclass
 class BakeReport:
@@ -80,16 +101,46 @@ def load_step(name: str) -> ModuleType:
     return importlib.import_module(f"bake.steps.{name}")
 
 
+@cache
+def step_names() -> tuple[str, ...]:
+    """Every module in bake/steps/, dependencies first (ties in name order): from DEPENDS."""
+    names = sorted(m.name for m in pkgutil.iter_modules([str(STEPS_DIR)]))
+    depends = {name: tuple(load_step(name).DEPENDS) for name in names}
+    order: list[str] = []
+    while len(order) < len(names):
+        ready = [n for n in names if n not in order and all(d in order for d in depends[n])]
+        if not ready:
+            stuck = {n: depends[n] for n in names if n not in order}
+            raise BakeError(
+                STEPS_DIR, f"steps whose DEPENDS cannot be met or form a cycle: {stuck}"
+            )
+        order.append(ready[0])
+    return tuple(order)
+
+
+def __getattr__(name: str):
+    if name == "STEP_NAMES":  # computed on first use: the step modules import this one
+        return step_names()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 def step_options(module: ModuleType, profile: str):
+    if set(module.PROFILES) != set(PROFILE_NAMES):
+        names = ", ".join(sorted(module.PROFILES))
+        raise BakeError(
+            f"bake/steps/{module.NAME}.py", f"PROFILES has {names}, not {PROFILE_NAMES}"
+        )
     if profile not in module.PROFILES:
         raise BakeError(f"bake/steps/{module.NAME}.py", f"no options for profile '{profile}'")
     return module.PROFILES[profile]
 
 
-def _code_hash(module: ModuleType) -> str:
-    h = hashlib.sha256(Path(inspect.getfile(module)).read_bytes())
-    for src in getattr(module, "SOURCES", ()):
-        h.update(Path(src).read_bytes())
+def code_hash(step_file: Path, root: Path = REPO) -> str:
+    """sha256 over the names and bytes of every repository file the step is made of."""
+    h = hashlib.sha256()
+    for rel in step_sources(step_file, root):
+        h.update(rel.as_posix().encode() + b"\0")
+        h.update(hashlib.sha256((root / rel).read_bytes()).digest())
     return h.hexdigest()
 
 
@@ -98,7 +149,7 @@ def _step_key(module, options, blend_sha: str, deps: dict[str, StepResult]) -> s
         {
             "schema": SCHEMA_VERSION,
             "step": module.NAME,
-            "code": _code_hash(module),
+            "code": code_hash(Path(inspect.getfile(module))),
             "options": dataclasses.asdict(options),
             "blend": blend_sha if module.READS_BLEND else None,
             "deps": {d: {"files": deps[d].files, "data": deps[d].data} for d in module.DEPENDS},
@@ -142,7 +193,11 @@ def _run_step(module, ctx_args: dict, options, key: str, cache_root: Path) -> St
     tmp.mkdir(parents=True)
     t0 = time.perf_counter()
     try:
-        data = module.run(StepContext(out_dir=tmp, **ctx_args), options) or {}
+        record = module.run(StepContext(out_dir=tmp, **ctx_args), options)
+        if not dataclasses.is_dataclass(record) or getattr(record, "STEP", None) != module.NAME:
+            where = f"bake/steps/{module.NAME}.py"
+            raise TypeError(f"{where}: run() must return its record from runtime/contract.py")
+        data = encode(record)
         files = _hash_tree(tmp)
         (tmp / "step.json").write_text(json.dumps({"key": key, "files": files, "data": data}))
         if cache_dir.exists():
@@ -227,7 +282,7 @@ def _publish(baked_root: Path, scene: str, manifest: dict, results: list[StepRes
 def bake(
     blend: Path,
     baked_root: Path,
-    profile: str = "preview",
+    profile: str = DEFAULT_PROFILE,
     only: str | None = None,
     force: bool = False,
     on_step: Callable[[str, str], None] | None = None,
@@ -240,10 +295,10 @@ def bake(
     scene = blend.stem
     blend_sha = sha256_file(blend)
     cache_root = baked_root / ".cache" / scene
-    names = STEP_NAMES
+    names = step_names()
     if only is not None:
-        if only not in STEP_NAMES:
-            raise BakeError(blend, f"unknown step '{only}' (steps: {', '.join(STEP_NAMES)})")
+        if only not in names:
+            raise BakeError(blend, f"unknown step '{only}' (steps: {', '.join(names)})")
     for stale in cache_root.glob("*/.tmp-*"):  # left by a bake that was killed mid-step
         shutil.rmtree(stale, ignore_errors=True)
     report = BakeReport(baked_root / scene)

@@ -1,7 +1,8 @@
 """The runtime's one input: baked/<scene>/manifest.json and the files it names.
 
-Everything is checked before anything is uploaded: the schema version, that every file the
-manifest names exists and has the recorded sha256. Any failure is a BakedSetError whose message
+Everything is checked before anything is uploaded: the schema version, every step's data
+against its record in runtime/contract.py, that every file the manifest names exists and has
+the recorded sha256. Any failure is a BakedSetError whose message
 is one line naming the file and ending with what to do.
 """
 
@@ -10,15 +11,12 @@ from __future__ import annotations
 import hashlib
 import json
 from pathlib import Path
+from typing import TypeVar
 
-SCHEMA_VERSION = 1  # must match bake.pipeline.SCHEMA_VERSION (the runtime never imports bake)
-FIX = "run `make bake`"
+from .contract import FIX, RECORD_OF_STEP, SCHEMA_VERSION, BakedSetError, decode
 
-
-class BakedSetError(Exception):
-    def __init__(self, path: Path | str, problem: str) -> None:
-        self.path = Path(path)
-        super().__init__(f"{self.path}: {problem}; {FIX}")
+__all__ = ["FIX", "SCHEMA_VERSION", "BakedSet", "BakedSetError", "sha256_file"]
+R = TypeVar("R")
 
 
 def sha256_file(path: Path) -> str:
@@ -59,6 +57,10 @@ class BakedSet:
         if not isinstance(files, dict) or not isinstance(steps, dict):
             raise BakedSetError(manifest_path, "manifest lacks its 'files' or 'steps' table")
         self.manifest = manifest
+        self._records = {}
+        for name, record in RECORD_OF_STEP.items():
+            if name in steps:
+                self._records[record] = self._decode(record)
         if verify:
             self.verify()
 
@@ -101,8 +103,25 @@ class BakedSet:
         return name in self.manifest["steps"]
 
     def step(self, name: str) -> dict:
-        """The data a bake step recorded in the manifest."""
-        steps = self.manifest["steps"]
-        if name not in steps or not isinstance(steps[name], dict):
-            raise BakedSetError(self.root / "manifest.json", f"no '{name}' step in the manifest")
-        return steps[name].get("data", {})
+        """The raw JSON a bake step recorded (for tools and tests; the runtime uses `read`)."""
+        self._step_entry(name)
+        return self.manifest["steps"][name]["data"]
+
+    def read(self, record: type[R]) -> R:
+        """A step's data as its runtime/contract.py record (checked when the set was opened)."""
+        if record not in self._records:
+            self._records[record] = self._decode(record)
+        return self._records[record]
+
+    def _step_entry(self, name: str) -> dict:
+        where = self.root / "manifest.json"
+        entry = self.manifest["steps"].get(name)
+        if not isinstance(entry, dict):
+            raise BakedSetError(where, f"steps.{name}: missing (no '{name}' step in the manifest)")
+        if "data" not in entry:
+            raise BakedSetError(where, f"steps.{name}.data: missing")
+        return entry
+
+    def _decode(self, record: type[R]) -> R:
+        data = self._step_entry(record.STEP)["data"]
+        return decode(record, data, self.root / "manifest.json", f"steps.{record.STEP}.data")

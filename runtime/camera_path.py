@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .contract import CameraPreset
 from .frame import Camera
 from .mathutil import look_at, normalize, perspective
 
@@ -24,13 +25,17 @@ class FlyCamera:
     far: float = 3000.0
 
     @classmethod
-    def from_preset(cls, preset: dict, box=None) -> FlyCamera:
-        f = normalize(preset["forward"])
+    def looking(cls, position, forward, yfov: float, box=None) -> FlyCamera:
+        f = normalize(forward)
         yaw = float(np.arctan2(f[0], -f[2]))
         pitch = float(np.arcsin(np.clip(f[1], -1.0, 1.0)))
-        cam = cls(np.asarray(preset["position"], np.float64), yaw, pitch, preset["yfov"], box)
+        cam = cls(np.asarray(position, np.float64), yaw, pitch, float(yfov), box)
         cam.clamp()
         return cam
+
+    @classmethod
+    def from_preset(cls, preset: CameraPreset, box=None) -> FlyCamera:
+        return cls.looking(preset.position, preset.forward, preset.yfov, box)
 
     @property
     def forward(self) -> np.ndarray:
@@ -73,11 +78,11 @@ def _catmull_rom(p0, p1, p2, p3, t: float) -> np.ndarray:
     )
 
 
-def preset_path(presets: list[dict], box=None, closed: bool = True):
+def preset_path(presets: list[CameraPreset], box=None, closed: bool = True):
     """A function s in [0, 1] -> FlyCamera, passing smoothly through the presets in order."""
-    pos = [np.asarray(p["position"], np.float64) for p in presets]
-    fwd = [normalize(p["forward"]) for p in presets]
-    yfov = [float(p["yfov"]) for p in presets]
+    pos = [np.asarray(p.position, np.float64) for p in presets]
+    fwd = [normalize(p.forward) for p in presets]
+    yfov = [p.yfov for p in presets]
     n = len(presets)
     segments = n if closed and n > 1 else max(n - 1, 1)
 
@@ -91,7 +96,6 @@ def preset_path(presets: list[dict], box=None, closed: bool = True):
         p = _catmull_rom(*(key(pos, i + k) for k in (-1, 0, 1, 2)), t)
         f = normalize(_catmull_rom(*(key(fwd, i + k) for k in (-1, 0, 1, 2)), t))
         fov = (1 - t) * key(yfov, i) + t * key(yfov, i + 1)
-        cam = FlyCamera.from_preset({"position": p, "forward": f, "yfov": fov}, box)
-        return cam
+        return FlyCamera.looking(p, f, fov, box)
 
     return at

@@ -16,7 +16,8 @@ import sys
 from pathlib import Path
 
 from .bakeset import BakedSet, BakedSetError
-from .frame import Settings
+from .frame import SHADOW_MODES, Settings
+from .scene import UnknownPresetError
 
 log = logging.getLogger("seacabin-view")
 
@@ -58,7 +59,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--fps", type=float, default=30.0, help="recording frame rate")
     p.add_argument("--exposure", type=float, default=Settings.exposure, help="exposure in EV")
     p.add_argument("--no-ibl", action="store_true", help="constant ambient instead of IBL")
-    p.add_argument("--shadows", choices=("off", "pcf", "pcss"), default=Settings.shadows)
+    p.add_argument("--shadows", choices=SHADOW_MODES, default=Settings.shadows)
     p.add_argument("--shadow-kernel", type=int, default=Settings.shadow_kernel, metavar="TAPS")
     p.add_argument("--no-mirror", action="store_true")
     p.add_argument("--no-ocean", action="store_true")
@@ -135,8 +136,8 @@ def main(argv: list[str] | None = None) -> int:
     except BakedSetError as exc:
         print(f"seacabin-view: error: {exc}", file=sys.stderr)  # noqa: T201
         return 2
-    except KeyError as exc:  # unknown camera preset
-        print(f"seacabin-view: error: {exc.args[0]}", file=sys.stderr)  # noqa: T201
+    except UnknownPresetError as exc:
+        print(f"seacabin-view: error: {exc}", file=sys.stderr)  # noqa: T201
         return 2
 
 

@@ -12,6 +12,7 @@ import moderngl
 import numpy as np
 
 from .bakeset import BakedSet, BakedSetError
+from .contract import BrdfLutData, IblData, IblEnvironment, IblProbe
 from .ibl_textures import KTX2Error, load_cubemap, load_lut
 
 MAX_PROBES = 2  # the shader's probe slots (the cabin has a room and a terrace probe)
@@ -44,34 +45,39 @@ def _cube(ctx, bakeset: BakedSet, rel: str) -> moderngl.TextureCube:
         raise BakedSetError(path, str(exc).split(": ", 1)[-1]) from None
 
 
-def _environment(ctx, bakeset: BakedSet, data: dict, probe: bool) -> Environment:
-    files = {f.rsplit("/", 1)[-1]: f for f in data["files"]}
-    sh = np.asarray(data["sh9_irradiance"], np.float32)
-    if sh.shape != (9, 3) or not np.isfinite(sh).all():
-        raise BakedSetError(
-            bakeset.path(files["sh9.json"]), "SH9 coefficients are not 9 finite RGB"
-        )
-    env = Environment(_cube(ctx, bakeset, files["specular.ktx2"]), int(data["specular_levels"]), sh)
-    if probe:
-        env.position = np.asarray(data["position"], np.float32)
-        env.box_min = np.asarray(data["box"]["min"], np.float32)
-        env.box_max = np.asarray(data["box"]["max"], np.float32)
+def _file(bakeset: BakedSet, env: IblEnvironment, name: str) -> str:
+    for rel in env.files:
+        if rel.rsplit("/", 1)[-1] == name:
+            return rel
+    raise BakedSetError(bakeset.root / "manifest.json", f"steps.ibl.data: no {name} in {env.files}")
+
+
+def _environment(ctx, bakeset: BakedSet, data: IblEnvironment) -> Environment:
+    sh = np.asarray(data.sh9_irradiance, np.float32)
+    if sh.shape != (9, 3):
+        raise BakedSetError(bakeset.path(_file(bakeset, data, "sh9.json")), "SH9 is not 9 RGB")
+    specular = _cube(ctx, bakeset, _file(bakeset, data, "specular.ktx2"))
+    env = Environment(specular, data.specular_levels, sh)
+    if isinstance(data, IblProbe):
+        env.position = np.asarray(data.position, np.float32)
+        env.box_min = np.asarray(data.box.min, np.float32)
+        env.box_max = np.asarray(data.box.max, np.float32)
     return env
 
 
 def load_lighting(ctx: moderngl.Context, bakeset: BakedSet) -> Lighting | None:
     """The IBL resources, or None when the set was baked without the ibl step."""
-    if not (bakeset.has_step("ibl") and bakeset.has_step("brdf_lut")):
+    if not (bakeset.has_step(IblData.STEP) and bakeset.has_step(BrdfLutData.STEP)):
         return None
-    data = bakeset.step("ibl")
-    sky = _environment(ctx, bakeset, data["sky"], probe=False)
-    probes = [_environment(ctx, bakeset, p, probe=True) for p in data.get("probes", [])]
-    lut_path = bakeset.path(bakeset.step("brdf_lut")["file"])
+    data = bakeset.read(IblData)
+    sky = _environment(ctx, bakeset, data.sky)
+    probes = [_environment(ctx, bakeset, p) for p in data.probes]
+    lut_path = bakeset.path(bakeset.read(BrdfLutData).file)
     try:
         lut = load_lut(ctx, lut_path)
     except KTX2Error as exc:
         raise BakedSetError(lut_path, str(exc).split(": ", 1)[-1]) from None
-    display = data["sky"].get("display")
+    display = data.sky.display
     skybox = _cube(ctx, bakeset, display) if display else sky.specular
-    horizon = data["sky"].get("horizon_radiance")
+    horizon = data.sky.horizon_radiance
     return Lighting(sky, probes[:MAX_PROBES], lut, skybox, np.asarray(horizon) if horizon else None)

@@ -27,12 +27,16 @@ class Camera:
         return self.proj @ self.view
 
 
+# Sun shadow filters; the index is u_shadow_mode in runtime/shaders/shadow.glsl.
+SHADOW_MODES = ("off", "pcf", "pcss")
+
+
 @dataclass
 class Settings:
     """Viewer toggles; the panel, keys and CLI flags all edit this one object."""
 
     ibl: bool = True
-    shadows: str = "pcf"  # off | pcf | pcss
+    shadows: str = "pcf"  # one of SHADOW_MODES
     shadow_kernel: int = 16  # Poisson taps
     mirror: bool = True
     ocean: bool = True

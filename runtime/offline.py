@@ -14,7 +14,7 @@ from .frame import Settings
 from .gl import create_headless_context
 from .headless import OffscreenOutput, render_image
 from .renderer import Renderer, camera_from_preset
-from .scene import Scene
+from .scene import Scene, UnknownPresetError
 
 log = logging.getLogger(__name__)
 
@@ -36,7 +36,7 @@ def render_still(
     ctx, scene, renderer, output = _setup(bakeset, size)
     name = camera or next(iter(scene.cameras), None)
     if name is None:
-        raise KeyError("the baked scene has no camera presets")
+        raise UnknownPresetError("the baked scene has no camera presets")
     cam = camera_from_preset(scene.camera_preset(name), size[0] / size[1])
     image = render_image(renderer, output, cam, settings, time)
     Path(out).parent.mkdir(parents=True, exist_ok=True)
@@ -50,7 +50,7 @@ def render_flythrough(
     ctx, scene, renderer, output = _setup(bakeset, size)
     presets = list(scene.cameras.values())
     if not presets:
-        raise KeyError("the baked scene has no camera presets to fly through")
+        raise UnknownPresetError("the baked scene has no camera presets to fly through")
     path = preset_path(presets, scene.camera_box)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)

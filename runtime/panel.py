@@ -15,11 +15,11 @@ from dataclasses import dataclass, field
 import moderngl
 from imgui_bundle import imgui
 
-from .frame import Settings
+from .contract import DEFAULT_WIND_SPEED, OceanData
+from .frame import SHADOW_MODES, Settings
 
 log = logging.getLogger(__name__)
 
-SHADOW_MODES = ("off", "pcf", "pcss")
 # (keys, what they do): the help section and the viewer's docstring say the same.
 KEY_HELP: tuple[tuple[str, str], ...] = (
     ("W A S D", "move"),
@@ -49,7 +49,7 @@ class OceanControls:
     the choppiness slider starts from while Settings.ocean_choppiness is None.
     """
 
-    wind_speed: float = 7.0
+    wind_speed: float = DEFAULT_WIND_SPEED
     amplitude: float = 1.0
     choppiness: float = 1.0
 
@@ -58,15 +58,11 @@ class OceanControls:
         return self.wind_speed  # the only wind there is: the runtime cannot change it
 
     @classmethod
-    def from_bake(cls, ocean_data: dict | None) -> OceanControls:
-        data = ocean_data or {}
-
-        def number(key: str, default: float) -> float:
-            value = data.get(key, default)
-            return float(value) if isinstance(value, int | float) else default
-
-        wind = number("wind_speed", cls.wind_speed)
-        return cls(wind, number("amplitude", 1.0), number("choppiness", 1.0))
+    def from_bake(cls, ocean: OceanData | None) -> OceanControls:
+        """The baked values, or the class defaults for a set baked without the ocean."""
+        if ocean is None:
+            return cls()
+        return cls(ocean.wind_speed, ocean.amplitude, ocean.choppiness)
 
 
 @dataclass

@@ -19,12 +19,13 @@ from rich.progress import track
 
 from .bakeset import BakedSet
 from .camera_path import FlyCamera, preset_path
+from .contract import CameraPreset, MarkersData
 from .frame import Settings
 from .gl import create_headless_context
 from .headless import OffscreenOutput, render_image
 from .mathutil import normalize
 from .renderer import Renderer
-from .scene import Scene
+from .scene import Scene, UnknownPresetError, unknown_preset
 
 log = logging.getLogger(__name__)
 
@@ -45,12 +46,12 @@ def _smoothstep(s: float) -> float:
 
 
 def orbit_path(
-    preset: dict, box=None, pivot: np.ndarray | None = None
+    preset: CameraPreset, box=None, pivot: np.ndarray | None = None
 ) -> Callable[[float], FlyCamera]:
     """s in [0, 1) -> a camera orbiting `pivot` (default: a point ahead of the preset) by
     +-ORBIT_DEGREES in yaw while dollying in by DOLLY; s = 0 and s = 1 are the preset itself."""
-    pos = np.asarray(preset["position"], np.float64)
-    fwd = normalize(preset["forward"])
+    pos = np.asarray(preset.position, np.float64)
+    fwd = normalize(preset.forward)
     if pivot is None:
         pivot = pos + fwd * PIVOT_RANGE[1] / 2
     pivot = np.asarray(pivot, np.float64)
@@ -63,17 +64,15 @@ def orbit_path(
         c, sn = np.cos(angle), np.sin(angle)
         rotated = np.array([c * arm[0] + sn * arm[2], arm[1], -sn * arm[0] + c * arm[2]])
         eye = pivot + rotated * reach
-        return FlyCamera.from_preset(
-            {"position": eye, "forward": pivot - eye, "yfov": preset["yfov"]}, box
-        )
+        return FlyCamera.looking(eye, pivot - eye, preset.yfov, box)
 
     return at
 
 
-def _pivot(scene: Scene, preset: dict) -> np.ndarray:
+def _pivot(scene: Scene, preset: CameraPreset) -> np.ndarray:
     """What the preset looks at: the scene's centre projected onto its view ray, kept in range."""
-    pos = np.asarray(preset["position"], np.float64)
-    fwd = normalize(preset["forward"])
+    pos = np.asarray(preset.position, np.float64)
+    fwd = normalize(preset.forward)
     centre = (np.asarray(scene.bounds[0]) + np.asarray(scene.bounds[1])) / 2.0
     distance = float(np.clip(np.dot(centre - pos, fwd), *PIVOT_RANGE))
     return pos + fwd * distance
@@ -83,11 +82,11 @@ def camera_path(scene: Scene, name: str) -> tuple[Callable[[float], FlyCamera], 
     """The path called `name` and whether it loops (a loop's last frame is not its first)."""
     presets = list(scene.cameras.values())
     if not presets:
-        raise KeyError("the baked scene has no camera presets to record")
+        raise UnknownPresetError("the baked scene has no camera presets to record")
     if name == ALL_PRESETS:
         path = preset_path(presets, scene.camera_box, closed=False)
         return (lambda s: path(_smoothstep(s))), False
-    preset = scene.camera_preset(name)  # KeyError naming the presets when unknown
+    preset = scene.camera_preset(name)  # UnknownPresetError naming the presets when unknown
     return orbit_path(preset, scene.camera_box, _pivot(scene, preset)), True
 
 
@@ -114,9 +113,9 @@ def record(
         raise RecordingError(f"{out}: record to a video ({', '.join(VIDEO_SUFFIXES)}) or a folder")
     if to_video and (size[0] % 2 or size[1] % 2):
         raise RecordingError(f"video size {size[0]}x{size[1]} must be even (H.264 4:2:0)")
-    names = [c.get("name") for c in bakeset.step("markers").get("cameras", [])]
+    names = [c.name for c in bakeset.read(MarkersData).cameras]
     if path_name != ALL_PRESETS and path_name not in names:  # before any GL work
-        raise KeyError(f"no camera preset '{path_name}' (presets: {', '.join(names) or 'none'})")
+        raise unknown_preset(path_name, names)
     ctx = create_headless_context()
     scene = Scene(ctx, bakeset)
     renderer = Renderer(ctx, scene, size)

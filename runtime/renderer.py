@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import moderngl
 import numpy as np
 
+from .contract import CameraPreset
 from .frame import Camera, Frame, Settings
 from .gl_raw import GL_CLIP_DISTANCE0, GL_STENCIL_BUFFER_BIT, RawGL
 from .glsl import ProgramCache
@@ -37,12 +38,12 @@ class Target:
     size: tuple[int, int]
 
 
-def camera_from_preset(preset: dict, aspect: float) -> Camera:
-    pos = np.asarray(preset["position"], np.float64)
-    forward = np.asarray(preset["forward"], np.float64)
-    view = look_at(pos, pos + forward, preset["up"])
-    near, far = max(0.05, preset.get("near", 0.1)), min(5000.0, max(preset.get("far", 2000), 2000))
-    return Camera(pos, view, perspective(preset["yfov"], aspect, near, far), near, far)
+def camera_from_preset(preset: CameraPreset, aspect: float) -> Camera:
+    pos = np.asarray(preset.position, np.float64)
+    forward = np.asarray(preset.forward, np.float64)
+    view = look_at(pos, pos + forward, preset.up)
+    near, far = max(0.05, preset.near), min(5000.0, max(preset.far, 2000))
+    return Camera(pos, view, perspective(preset.yfov, aspect, near, far), near, far)
 
 
 class Renderer:

@@ -16,6 +16,7 @@ import numpy as np
 from PIL import Image
 
 from .bakeset import BakedSet, BakedSetError
+from .contract import CameraPreset, MarkersData, SceneData, SunMarker
 from .environment import Lighting, load_lighting
 from .gltf_model import GltfError, Material, Model, TextureRef, load_model
 
@@ -58,29 +59,36 @@ def load_texture(ctx: moderngl.Context, ref: TextureRef) -> moderngl.Texture:
     return tex
 
 
-def _sun_from_markers(markers: dict) -> Sun:
-    sun = markers["sun"]
-    direction = np.asarray(sun["direction"], dtype=np.float64)
-    irradiance = np.asarray(sun["color"], dtype=np.float64) * float(sun["strength"])
-    return Sun(direction / np.linalg.norm(direction), irradiance, float(sun.get("angle", 0.0)))
+class UnknownPresetError(ValueError):
+    """A camera preset name the baked scene does not have (the message lists the presets)."""
+
+
+def unknown_preset(name: str, names) -> UnknownPresetError:
+    return UnknownPresetError(f"no camera preset '{name}' (presets: {', '.join(names) or 'none'})")
+
+
+def _sun_from_marker(sun: SunMarker) -> Sun:
+    direction = np.asarray(sun.direction, dtype=np.float64)
+    irradiance = np.asarray(sun.color, dtype=np.float64) * sun.strength
+    return Sun(direction / np.linalg.norm(direction), irradiance, sun.angle)
 
 
 class Scene:
     def __init__(self, ctx: moderngl.Context, bakeset: BakedSet) -> None:
         self.ctx = ctx
         self.bakeset = bakeset
-        self.markers = bakeset.step("markers")
-        gltf_path = bakeset.path(bakeset.step("scene").get("gltf", "scene.gltf"))
+        self.markers = bakeset.read(MarkersData)
+        gltf_path = bakeset.path(bakeset.read(SceneData).gltf)
         try:
             self.model: Model = load_model(gltf_path)
         except GltfError as exc:
             raise BakedSetError(gltf_path, str(exc).split(": ", 1)[-1]) from None
-        self.sun = _sun_from_markers(self.markers)
+        self.sun = _sun_from_marker(self.markers.sun)
         self.lamps = [lamp for lamp in self.model.lights if lamp.type != "directional"][:MAX_LAMPS]
-        self.cameras = {c["name"]: c for c in self.markers.get("cameras", [])}
-        self.mirrors = self.markers.get("mirrors", [])
-        box = self.markers.get("camera_box")
-        self.camera_box = (np.array(box["min"]), np.array(box["max"])) if box else None
+        self.cameras: dict[str, CameraPreset] = {c.name: c for c in self.markers.cameras}
+        self.mirrors = self.markers.mirrors
+        box = self.markers.camera_box
+        self.camera_box = (np.array(box.min), np.array(box.max)) if box else None
         self.bounds = self.model.bounds()
         self.lighting: Lighting | None = load_lighting(ctx, bakeset)  # None without IBL bake
         self.sky_cubemap = self.lighting.skybox if self.lighting else None
@@ -89,7 +97,7 @@ class Scene:
             "white": self._solid((255, 255, 255, 255)),
             "flat_normal": self._solid((128, 128, 255, 255)),
         }
-        mirror_names = {m["name"] for m in self.mirrors}
+        mirror_names = {m.name for m in self.mirrors}
         self.primitives = [self._upload(p, mirror_names) for p in self.model.primitives]
         log.debug(
             "scene %s: %d primitives, %d materials, %d lamps",
@@ -130,8 +138,7 @@ class Scene:
             (vbo, ibo), len(prim.indices), material, textures, is_mirror, prim.bounds()
         )
 
-    def camera_preset(self, name: str) -> dict:
+    def camera_preset(self, name: str) -> CameraPreset:
         if name not in self.cameras:
-            known = ", ".join(self.cameras) or "none"
-            raise KeyError(f"no camera preset '{name}' (presets: {known})")
+            raise unknown_preset(name, self.cameras)
         return self.cameras[name]

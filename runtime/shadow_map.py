@@ -18,7 +18,8 @@ import OpenImageIO as oiio
 from scipy.stats import qmc
 
 from .bakeset import BakedSet, BakedSetError
-from .frame import Settings
+from .contract import ShadowData
+from .frame import SHADOW_MODES, Settings
 from .mathutil import gl_bytes
 
 log = logging.getLogger(__name__)
@@ -26,7 +27,7 @@ log = logging.getLogger(__name__)
 SHADOW_TEXTURE_UNIT = 8  # above the PBR material units (0-3) and IBL's
 MAX_TAPS = 64  # runtime/shaders/shadow.glsl SHADOW_MAX_TAPS
 MAX_RADIUS_TEXELS = 24.0
-MODES = {"off": 0, "pcf": 1, "pcss": 2}
+MODES = {name: index for index, name in enumerate(SHADOW_MODES)}
 # NDC [-1, 1]^3 -> [0, 1]^3: texture coordinates and window depth (glDepthRange 0..1).
 _NDC_TO_TEXTURE = np.array(
     [[0.5, 0, 0, 0.5], [0, 0.5, 0, 0.5], [0, 0, 0.5, 0.5], [0, 0, 0, 1.0]], np.float64
@@ -84,25 +85,25 @@ class ShadowMap:
     sun_angle: float  # angular diameter, radians
 
     @classmethod
-    def from_data(cls, ctx: moderngl.Context, data: dict, depth: np.ndarray) -> ShadowMap:
+    def from_data(cls, ctx: moderngl.Context, data: ShadowData, depth: np.ndarray) -> ShadowMap:
         h, w = depth.shape
         texture = ctx.texture(
             (w, h), 1, np.ascontiguousarray(depth, np.float32).tobytes(), dtype="f4"
         )
         texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
         texture.repeat_x = texture.repeat_y = False
-        matrix = _NDC_TO_TEXTURE @ np.asarray(data["view_proj"], np.float64)
-        b = data["bias"]
+        matrix = _NDC_TO_TEXTURE @ np.asarray(data.view_proj, np.float64)
+        b = data.bias
         return cls(
             texture=texture,
             matrix=matrix,
             plane_matrix=np.linalg.inv(matrix[:3, :3]).T,
-            texel_size=float(data["texel_size"]),
-            extent=(float(data["extent"][0]), float(data["extent"][1])),
-            depth_range=float(data["depth_range"]),
-            bias=(float(b["constant"]), float(b["slope"]), float(b["normal_offset"])),
-            pcf_radius=float(data["pcf_radius"]),
-            sun_angle=float(data.get("sun_angle", 0.0)),
+            texel_size=data.texel_size,
+            extent=data.extent,
+            depth_range=data.depth_range,
+            bias=(b.constant, b.slope, b.normal_offset),
+            pcf_radius=data.pcf_radius,
+            sun_angle=data.sun_angle,
         )
 
     def release(self) -> None:
@@ -111,16 +112,15 @@ class ShadowMap:
 
 def load_shadow_map(ctx: moderngl.Context, bakeset: BakedSet) -> ShadowMap | None:
     """The baked shadow map, or None when the set has no "shadow" step (shadows off)."""
-    if not bakeset.has_step("shadow"):
+    if not bakeset.has_step(ShadowData.STEP):
         log.info("baked set %s has no shadow step: sun shadows off", bakeset.name)
         return None
-    data = bakeset.step("shadow")
-    path = bakeset.path(data.get("map", "shadow/sun_depth.exr"))
+    data = bakeset.read(ShadowData)
+    path = bakeset.path(data.map)
     depth = read_depth_exr(path)
-    if list(depth.shape[::-1]) != list(data.get("size", depth.shape[::-1])):
-        raise BakedSetError(
-            path, f"shadow map is {depth.shape[1]}x{depth.shape[0]}, manifest says {data['size']}"
-        )
+    if depth.shape[::-1] != data.size:
+        found = f"{depth.shape[1]}x{depth.shape[0]}"
+        raise BakedSetError(path, f"shadow map is {found}, manifest says {list(data.size)}")
     return ShadowMap.from_data(ctx, data, depth)
 
 

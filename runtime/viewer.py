@@ -22,11 +22,12 @@ from PIL import Image
 
 from .bakeset import BakedSet
 from .camera_path import FlyCamera
-from .frame import Settings
+from .contract import MarkersData, OceanData
+from .frame import SHADOW_MODES, Settings
 from .gpu_timers import PassTimers
-from .panel import SHADOW_MODES, OceanControls, Panel, PanelActions, Stats
+from .panel import OceanControls, Panel, PanelActions, Stats
 from .renderer import Renderer
-from .scene import Scene
+from .scene import Scene, unknown_preset
 
 log = logging.getLogger(__name__)
 
@@ -66,7 +67,8 @@ class Viewer(mglw.WindowConfig):
         self.renderer = Renderer(self.ctx, self.scene, self.wnd.buffer_size)
         self.timers.instrument(self.renderer)
         self.preset_names = list(self.scene.cameras)
-        ocean_data = self.bakeset.step("ocean") if self.bakeset.has_step("ocean") else None
+        has_ocean = self.bakeset.has_step(OceanData.STEP)
+        ocean_data = self.bakeset.read(OceanData) if has_ocean else None
         baked_ocean = OceanControls.from_bake(ocean_data)  # shown; sliders edit self.settings
         self.panel = Panel.for_window(self.wnd, self.settings, baked_ocean, self.preset_names)
         start = self.preset_names.index(self.start_camera) if self.start_camera else 0
@@ -82,8 +84,7 @@ class Viewer(mglw.WindowConfig):
         lo, hi = self.scene.bounds
         centre = (np.asarray(lo) + np.asarray(hi)) / 2
         eye = centre + np.array([0.0, 0.0, float(np.max(hi - lo))])
-        preset = {"position": eye, "forward": centre - eye, "yfov": 0.8}
-        return FlyCamera.from_preset(preset, self.scene.camera_box)
+        return FlyCamera.looking(eye, centre - eye, 0.8, self.scene.camera_box)
 
     def _preset_camera(self, index: int) -> FlyCamera:
         self.panel.current_preset = index
@@ -235,9 +236,9 @@ def run_viewer(
             problem,
         )
         return 2
-    names = [c.get("name") for c in bakeset.step("markers").get("cameras", [])]
+    names = [c.name for c in bakeset.read(MarkersData).cameras]
     if camera is not None and camera not in names:
-        raise KeyError(f"no camera preset '{camera}' (presets: {', '.join(names) or 'none'})")
+        raise unknown_preset(camera, names)
     Viewer.bakeset, Viewer.settings, Viewer.start_camera = bakeset, settings, camera
     Viewer.window_size = size
     Viewer.log_level = logging.INFO if log.isEnabledFor(logging.DEBUG) else logging.WARNING

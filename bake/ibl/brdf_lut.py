@@ -16,10 +16,9 @@ import numpy as np
 
 from bake.formats.ktx2 import write_ktx2
 from runtime.gl import check_gl_error
-from runtime.glsl import SHADER_DIR, ProgramCache
+from runtime.glsl import ProgramCache
 
 SHADER = "ibl_brdf_lut.glsl"
-SOURCES = (SHADER_DIR / SHADER, SHADER_DIR / "brdf.glsl")
 MAX_SAMPLES = 65535  # llvmpipe ends any shader loop after 65535 iterations
 ORIENTATION = "ru"  # KTXorientation: x right, y up (first row is v = 0)
 

@@ -38,7 +38,7 @@ HALF_MAX = 65504.0  # largest finite float16: brighter texels are clamped, never
 
 @dataclass(frozen=True)
 class EnvOptions:
-    size: int = 256  # cube face size of cubemap.ktx2 and specular.ktx2 (a power of two)
+    size: int = 512  # cube face size of cubemap.ktx2 and specular.ktx2 (a power of two)
     samples: int = PrefilterOptions().samples  # importance samples per texel, at most
 
 

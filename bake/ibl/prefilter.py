@@ -43,12 +43,11 @@ import numpy as np
 
 from bake.ibl import cubemap
 from runtime.gl import check_gl_error
-from runtime.glsl import SHADER_DIR, ProgramCache
+from runtime.glsl import ProgramCache
 
 log = logging.getLogger(__name__)
 
 SHADER = "ibl_prefilter.glsl"
-SOURCES = (SHADER_DIR / SHADER, SHADER_DIR / "brdf.glsl")
 GL_TEXTURE_CUBE_MAP_SEAMLESS = 0x884F
 GROUP = 8  # local_size_x/y of the shader
 BLOCK_TEXELS = 2048  # source texels per exact-sum dispatch: one 64 KiB uniform block

@@ -8,16 +8,15 @@ bake/ibl/brdf_lut.py). Stored as R16G16_SFLOAT.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 from bake.ibl import brdf_lut
 from bake.pipeline import StepContext
+from runtime.contract import BrdfLutData
 
 NAME = "brdf_lut"
 DEPENDS: tuple[str, ...] = ()
 READS_BLEND = False
-SOURCES = (*brdf_lut.SOURCES, Path(brdf_lut.__file__))
-OUTPUT = "ibl/brdf_lut.ktx2"
+OUTPUT = BrdfLutData.FILE
 
 
 @dataclass(frozen=True)
@@ -29,7 +28,7 @@ class Options:
 PROFILES = {"preview": Options(), "final": Options(samples=4096)}
 
 
-def run(ctx: StepContext, options: Options) -> dict:
+def run(ctx: StepContext, options: Options) -> BrdfLutData:
     from runtime.gl import create_headless_context
 
     gl = create_headless_context()
@@ -40,12 +39,12 @@ def run(ctx: StepContext, options: Options) -> dict:
         gl.release()
     brdf_lut.write_brdf_lut(ctx.out_dir / OUTPUT, lut)
     ctx.progress(1.0)
-    return {
-        "file": OUTPUT,
-        "size": options.size,
-        "format": "R16G16_SFLOAT",
-        "u": "N.V",
-        "v": "perceptual roughness",
-        "r": "A, scale on F0",
-        "g": "B, bias",
-    }
+    return BrdfLutData(
+        file=OUTPUT,
+        size=options.size,
+        format="R16G16_SFLOAT",
+        u="N.V",
+        v="perceptual roughness",
+        r="A, scale on F0",
+        g="B, bias",
+    )

@@ -12,59 +12,68 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from runtime.contract import IblData, IblEnvironment, IblProbe, IblSky, ProbesData, SkyData
+
 from ..formats.ktx2 import write_ktx2
-from ..ibl import commands, cubemap, prefilter, sh9
+from ..ibl import commands, cubemap
 from ..ibl.cubemap import read_panorama
 from ..pipeline import StepContext
 
 NAME = "ibl"
 DEPENDS: tuple[str, ...] = ("sky", "probes")
 READS_BLEND = False
-SOURCES = tuple(Path(m.__file__) for m in (commands, cubemap, prefilter, sh9)) + prefilter.SOURCES
 
 
 @dataclass(frozen=True)
 class Options:
-    size: int = 512  # cube face size of the sky and probe cubes (a power of two)
-    samples: int = 1024  # importance samples per texel for the sampled specular mips
+    size: int = commands.EnvOptions.size  # cube face size of the sky and probe cubes
+    samples: int = commands.EnvOptions.samples  # importance samples per sampled specular texel
 
 
 PROFILES = {"preview": Options(size=128, samples=256), "final": Options()}
 
 
-def _env(gl, pano_path: Path, out_dir: Path, options: Options, progress) -> dict:
+def _env(gl, pano_path: Path, out_dir: Path, options: Options, progress) -> IblEnvironment:
     faces = cubemap.equirect_to_cube(read_panorama(pano_path), options.size)
     env = commands.EnvOptions(size=options.size, samples=options.samples)
     summary = commands.write_ibl_set(gl, faces, out_dir, env, progress)
     rel = out_dir.name
-    summary["files"] = [f"ibl/{rel}/{f}" for f in summary["files"]]
-    return summary
+    return IblEnvironment(
+        files=tuple(f"ibl/{rel}/{f}" for f in summary["files"]),
+        size=summary["size"],
+        specular_levels=summary["specular_levels"],
+        samples=summary["samples"],
+        sh9_irradiance=tuple(tuple(c) for c in summary["sh9_irradiance"]),
+    )
 
 
-def run(ctx: StepContext, options: Options) -> dict:
+def run(ctx: StepContext, options: Options) -> IblData:
     from runtime.gl import create_headless_context
 
-    sky = ctx.deps["sky"]
-    probes = ctx.deps["probes"].data.get("probes", [])
+    sky_result = ctx.deps["sky"]
+    sky_data = sky_result.read(SkyData)
+    probes = ctx.deps["probes"].read(ProbesData).probes
     gl = create_headless_context()
     out = ctx.out_dir / "ibl"
     total = 1 + len(probes)
     try:
-        result = {"sky": _env(gl, sky.path(sky.data["file"]), out / "sky", options, ctx.progress)}
-        if sky.data.get("display_file"):
+        sky_env = _env(gl, sky_result.path(sky_data.file), out / "sky", options, ctx.progress)
+        display = None
+        if sky_data.display_file:
             faces = cubemap.equirect_to_cube(
-                read_panorama(sky.path(sky.data["display_file"])), options.size
+                read_panorama(sky_result.path(sky_data.display_file)), options.size
             )
             write_ktx2(out / "sky" / "display.ktx2", commands.half_rgba([faces]))
-            result["sky"]["display"] = "ibl/sky/display.ktx2"
-        result["sky"]["horizon_radiance"] = sky.data.get("horizon_radiance")
-        result["probes"] = []
+            display = "ibl/sky/display.ktx2"
+        sky = IblSky(**vars(sky_env), horizon_radiance=sky_data.horizon_radiance, display=display)
+        envs = []
         for i, probe in enumerate(probes):
             progress = lambda f, i=i: ctx.progress((i + 1 + f) / total)  # noqa: E731
-            name = Path(probe["file"]).stem  # probe_<safe name>
-            env = _env(gl, ctx.deps["probes"].path(probe["file"]), out / name, options, progress)
-            env.update(name=probe["name"], position=probe["position"], box=probe["box"])
-            result["probes"].append(env)
+            name = Path(probe.file).stem  # probe_<safe name>
+            env = _env(gl, ctx.deps["probes"].path(probe.file), out / name, options, progress)
+            envs.append(
+                IblProbe(**vars(env), name=probe.name, position=probe.position, box=probe.box)
+            )
     finally:
         gl.release()
-    return result
+    return IblData(sky=sky, probes=tuple(envs))

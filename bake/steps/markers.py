@@ -9,13 +9,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..blender import SCRIPTS, run_blender_script
-from ..pipeline import StepContext
+from runtime.contract import MarkersData
+
+from ..blender import run_blender_script
+from ..pipeline import StepContext, as_record
 
 NAME = "markers"
 DEPENDS: tuple[str, ...] = ()
 READS_BLEND = True
-SOURCES = (SCRIPTS / "read_markers.py", SCRIPTS / "markers.py", SCRIPTS / "job.py")
 
 
 @dataclass(frozen=True)
@@ -26,6 +27,6 @@ class Options:
 PROFILES = {"preview": Options(), "final": Options()}
 
 
-def run(ctx: StepContext, options: Options) -> dict:
+def run(ctx: StepContext, options: Options) -> MarkersData:
     markers = run_blender_script("read_markers", {"blend": str(ctx.blend)}, Path(ctx.blend))
-    return markers
+    return as_record(MarkersData, markers, ctx.blend, "markers")

@@ -16,6 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
+from runtime.contract import OceanCascade, OceanData
+
 from .. import ocean_spectrum as spectrum
 from ..errors import BakeError
 from ..formats.exr import write_exr
@@ -26,8 +28,7 @@ log = logging.getLogger(__name__)
 NAME = "ocean"
 DEPENDS: tuple[str, ...] = ("markers",)
 READS_BLEND = False
-SOURCES = (Path(spectrum.__file__),)
-H0_FILE = "ocean/h0.exr"
+H0_FILE = OceanData.H0
 _SEA = spectrum.SeaState()  # the spectrum's own defaults, not restated here
 
 
@@ -108,9 +109,9 @@ def _write_exr(path: Path, image: np.ndarray) -> None:
     write_exr(path, image)
 
 
-def run(ctx: StepContext, options: Options) -> dict:
+def run(ctx: StepContext, options: Options) -> OceanData:
     p = _sea_params(ctx, options)
-    if p.spectrum not in ("phillips", "jonswap"):
+    if p.spectrum not in spectrum.SPECTRA:
         raise BakeError(f"bake/steps/{NAME}.py", f"unknown spectrum '{p.spectrum}'")
     sea = spectrum.SeaState(
         wind_speed=p.wind_speed,
@@ -132,14 +133,14 @@ def run(ctx: StepContext, options: Options) -> dict:
     for cascade in cascades:
         weights = spectrum.variance_weights(p.n, cascade, sea)
         cascade_data.append(
-            {
-                "patch_size": cascade.patch_size,
-                "k_min": cascade.k_min,
-                "k_max": cascade.k_max if math.isfinite(cascade.k_max) else None,
-                "rms_height": float(np.sqrt(weights.sum())),  # expected, from the spectrum
-            }
+            OceanCascade(
+                patch_size=cascade.patch_size,
+                k_min=cascade.k_min,
+                k_max=cascade.k_max if math.isfinite(cascade.k_max) else None,
+                rms_height=float(np.sqrt(weights.sum())),  # expected, from the spectrum
+            )
         )
-    variance = sum(c["rms_height"] ** 2 for c in cascade_data)
+    variance = sum(c.rms_height**2 for c in cascade_data)
     k_nyquist = math.pi * p.n / cascades[-1].patch_size  # finest grid's limit
     unresolved = spectrum.slope_variance_above(k_nyquist, sea)
     log.info(
@@ -150,23 +151,23 @@ def run(ctx: StepContext, options: Options) -> dict:
         4 * variance**0.5,
     )
     ctx.progress(1.0)
-    return {
-        "file": H0_FILE,
-        "layout": "rgba32f (Re h0(k), Im h0(k), Re h0(-k), Im h0(-k)); cascades stacked in rows",
-        "n": p.n,
-        "cascades": cascade_data,
-        "spectrum": p.spectrum,
-        "seed": p.seed,
-        "gravity": spectrum.GRAVITY,
-        "level": p.level,
-        "extent": p.extent,
-        "wind_speed": p.wind_speed,
-        "wind_direction": list(p.wind_direction),
-        "amplitude": p.amplitude,
-        "choppiness": p.choppiness,
-        "patch_size": p.patch_size,
-        "suppression_length": p.suppression_length,
-        "upwind": p.upwind,
-        "significant_wave_height": 4.0 * variance**0.5,
-        "unresolved_slope_variance": unresolved,
-    }
+    return OceanData(
+        file=H0_FILE,
+        layout="rgba32f (Re h0(k), Im h0(k), Re h0(-k), Im h0(-k)); cascades stacked in rows",
+        n=p.n,
+        cascades=tuple(cascade_data),
+        spectrum=p.spectrum,
+        seed=p.seed,
+        gravity=spectrum.GRAVITY,
+        level=p.level,
+        extent=p.extent,
+        wind_speed=p.wind_speed,
+        wind_direction=p.wind_direction,
+        amplitude=p.amplitude,
+        choppiness=p.choppiness,
+        patch_size=p.patch_size,
+        suppression_length=p.suppression_length,
+        upwind=p.upwind,
+        significant_wave_height=4.0 * variance**0.5,
+        unresolved_slope_variance=unresolved,
+    )

@@ -17,15 +17,16 @@ from __future__ import annotations
 
 import logging
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
-from ..blender import SCRIPTS, run_blender_script
+from runtime.contract import MarkersData, ProbePanorama, ProbesData
+
+from ..blender import run_blender_script
 from ..errors import BakeError
 from ..formats.exr import write_exr
 from ..ibl.cubemap import read_panorama
 from ..pipeline import StepContext
-from . import sky as sky_step
 from .sky import (
     MAPPING,
     LightPaths,
@@ -42,7 +43,6 @@ log = logging.getLogger(__name__)
 NAME = "probes"
 DEPENDS: tuple[str, ...] = ("markers",)
 READS_BLEND = True
-SOURCES = (SCRIPTS / "render_environment.py", SCRIPTS / "job.py", Path(sky_step.__file__))
 _SAFE = re.compile(r"[^A-Za-z0-9_.-]")
 
 
@@ -69,50 +69,42 @@ def probe_file(name: str) -> str:
     return f"env/probe_{_SAFE.sub('_', name)}.exr"
 
 
-def run(ctx: StepContext, options: Options) -> dict:
+def run(ctx: StepContext, options: Options) -> ProbesData:
     check_options(options.width, options.samples, f"bake/steps/{NAME}.py")
-    markers = ctx.deps["markers"].data
-    probes = markers.get("probes") or []
-    out = [
-        {
-            "name": p["name"],
-            "position": p["position"],
-            "box": p["box"],
-            "file": probe_file(p["name"]),
-        }
-        for p in probes
-    ]
-    files = [e["file"] for e in out]
+    probes = ctx.deps["markers"].read(MarkersData).probes
+    out = tuple(ProbePanorama(p.name, p.position, p.box, probe_file(p.name)) for p in probes)
+    files = [e.file for e in out]
     if len(set(files)) != len(files):
         raise BakeError(ctx.blend, f"probe names collide as file names: {sorted(files)}")
-    summary = {
-        "width": options.width,
-        "height": options.width // 2,
-        "samples": options.samples,
-        "denoise": options.denoise,
-        "mapping": MAPPING,
-    }
+    summary = ProbesData(
+        width=options.width,
+        height=options.width // 2,
+        samples=options.samples,
+        denoise=options.denoise,
+        mapping=MAPPING,
+        probes=out,
+    )
     if not out:
         log.info("probes: the scene has no probe markers")
-        return dict(summary, probes=[])
+        return summary
     job = base_job(ctx, "probes", options.sky, options.sea)
     job.update(
         render=render_job(options),
         probes=[
             {
-                "name": e["name"],
-                "position": gltf_to_blender(e["position"]),
-                "file": str(ctx.out_dir / e["file"]),
+                "name": e.name,
+                "position": gltf_to_blender(e.position),
+                "file": str(ctx.out_dir / e.file),
             }
             for e in out
         ],
     )
     result = run_blender_script("render_environment", job, Path(ctx.blend))
     for e in out:
-        if not (ctx.out_dir / e["file"]).is_file():
-            raise BakeError(ctx.out_dir / e["file"], "Cycles wrote no probe panorama")
+        if not (ctx.out_dir / e.file).is_file():
+            raise BakeError(ctx.out_dir / e.file, "Cycles wrote no probe panorama")
         # Pixels only: Cycles stamps render time and date, which would break reproducibility.
-        write_exr(ctx.out_dir / e["file"], read_panorama(ctx.out_dir / e["file"]))
+        write_exr(ctx.out_dir / e.file, read_panorama(ctx.out_dir / e.file))
     log.info("probes: %d panoramas, %dx%d", len(out), options.width, options.width // 2)
     ctx.progress(1.0)
-    return dict(summary, probes=out, sky_type=result["sky"]["sky_type"])
+    return replace(summary, sky_type=result["sky"]["sky_type"])

@@ -21,30 +21,19 @@ from pathlib import Path
 import numpy as np
 from scipy import ndimage
 
+from runtime.contract import MaterialFiles, SceneData
+
 from ..arm import write_arm_png, write_normal_png, write_srgb_png
-from ..blender import SCRIPTS, run_blender_script
+from ..blender import run_blender_script
 from ..errors import BakeError
 from ..gltf_materials import MaterialTextures, apply_baked_materials, fix_tangents
 from ..pipeline import StepContext
 
 log = logging.getLogger(__name__)
 
-_BAKE = Path(__file__).resolve().parent.parent
 NAME = "scene"
 DEPENDS: tuple[str, ...] = ("markers",)
 READS_BLEND = True
-SOURCES = (
-    SCRIPTS / "export_scene.py",
-    SCRIPTS / "prepare_meshes.py",
-    SCRIPTS / "bake_materials.py",
-    SCRIPTS / "bake_proxy.py",
-    SCRIPTS / "markers.py",
-    SCRIPTS / "job.py",
-    _BAKE / "mesh_cleanup.py",
-    _BAKE / "uv_layout.py",
-    _BAKE / "arm.py",
-    _BAKE / "gltf_materials.py",
-)
 
 
 @dataclass(frozen=True)
@@ -121,7 +110,7 @@ def write_textures(maps_dir: Path, maps: dict[str, str], out_dir: Path, bits: in
     return textures
 
 
-def run(ctx: StepContext, options: Options) -> dict:
+def run(ctx: StepContext, options: Options) -> SceneData:
     res = options.resolution
     if res < 1 or res & (res - 1):
         raise BakeError(f"bake/steps/{NAME}.py", f"resolution {res} is not a power of two")
@@ -142,13 +131,13 @@ def run(ctx: StepContext, options: Options) -> dict:
         ctx.progress(0.9)
         textures = write_textures(Path(tmp), result["maps"], ctx.out_dir, options.bits)
     markers = ctx.deps["markers"].data if "markers" in ctx.deps else None
-    untextured = apply_baked_materials(ctx.out_dir / "scene.gltf", textures, markers)
-    tangents = fix_tangents(ctx.out_dir / "scene.gltf")
-    return {
-        "gltf": "scene.gltf",
-        "light_units": "radiometric: sun W/m^2, lamps W/sr",
-        "materials": {m: vars(t) for m, t in sorted(textures.items())},
-        "untextured_materials": untextured,
-        "zero_tangents_replaced": tangents,
-        "meshes": result["meshes"],
-    }
+    untextured = apply_baked_materials(ctx.out_dir / SceneData.GLTF, textures, markers)
+    tangents = fix_tangents(ctx.out_dir / SceneData.GLTF)
+    return SceneData(
+        gltf=SceneData.GLTF,
+        light_units="radiometric: sun W/m^2, lamps W/sr",
+        materials={m: MaterialFiles(**vars(t)) for m, t in sorted(textures.items())},
+        untextured_materials=tuple(untextured),
+        zero_tangents_replaced=tangents,
+        meshes=result["meshes"],
+    )

@@ -24,9 +24,9 @@ from pathlib import Path
 import moderngl
 import numpy as np
 
-from runtime import gltf_model
+from runtime.contract import Box, SceneData, ShadowBias, ShadowData
 from runtime.gl import check_gl_error, create_headless_context
-from runtime.glsl import SHADER_DIR, ProgramCache
+from runtime.glsl import ProgramCache
 from runtime.gltf_model import GltfError, Model, load_model
 from runtime.mathutil import gl_bytes, orthographic
 
@@ -39,8 +39,7 @@ log = logging.getLogger(__name__)
 NAME = "shadow"
 DEPENDS: tuple[str, ...] = ("markers", "scene")
 READS_BLEND = False
-SOURCES = (SHADER_DIR / "shadow_depth.glsl", Path(gltf_model.__file__))  # the loader shapes the map
-MAP = "shadow/sun_depth.exr"
+MAP = ShadowData.MAP
 _ROTATION_STEPS = 180  # light roll angles tried over [0, 90) degrees (0.5 degree apart)
 
 
@@ -186,14 +185,18 @@ def write_depth_exr(path: Path, depth: np.ndarray) -> None:
     write_exr(path, depth[::-1, :, None], channel_names=("Z",))
 
 
-def _matrix(m: np.ndarray) -> list[list[float]]:
-    return [[float(v) for v in row] for row in m]
+def _matrix(m: np.ndarray) -> tuple[tuple[float, ...], ...]:
+    return tuple(tuple(float(v) for v in row) for row in m)
 
 
-def run(ctx: StepContext, options: Options) -> dict:
+def _vector(v) -> tuple[float, ...]:
+    return tuple(float(x) for x in v)
+
+
+def run(ctx: StepContext, options: Options) -> ShadowData:
     markers = ctx.deps["markers"].data
     scene = ctx.deps["scene"]
-    gltf = scene.path(scene.data.get("gltf", "scene.gltf"))
+    gltf = scene.path(scene.read(SceneData).gltf)
     try:
         model = load_model(gltf)
     except GltfError as exc:
@@ -220,32 +223,29 @@ def run(ctx: StepContext, options: Options) -> dict:
         1000 * max(texel_xy),
         frustum.far - frustum.near,
     )
-    return {
-        "map": MAP,
-        "size": [options.size, options.size],
-        "encoding": "float32 NDC depth*0.5+0.5 (linear), 1.0 where empty; top image row is v=1",
-        "matrix_layout": "row-major, applied as M @ v (column vectors)",
-        "view": _matrix(frustum.view),
-        "proj": _matrix(frustum.proj),
-        "view_proj": _matrix(frustum.view_proj),
-        "eye": [float(v) for v in frustum.eye],
-        "sun_direction": [float(v) for v in frustum.view[2, :3]],
-        "sun_angle": float(sun.get("angle", 0.0)),
-        "near": frustum.near,
-        "far": frustum.far,
-        "depth_range": frustum.far - frustum.near,
-        "extent": list(frustum.extent),
-        "texel_size": max(texel_xy),
-        "texel_size_xy": texel_xy,
-        "receiver_box": {
-            "min": list(map(float, frustum.receiver_box[0])),
-            "max": list(map(float, frustum.receiver_box[1])),
-        },
-        "bias": {
-            "unit": "texels of texel_size metres",
-            "constant": options.constant_bias,
-            "slope": options.slope_bias,
-            "normal_offset": options.normal_offset,
-        },
-        "pcf_radius": options.pcf_radius,
-    }
+    return ShadowData(
+        map=MAP,
+        size=(options.size, options.size),
+        encoding="float32 NDC depth*0.5+0.5 (linear), 1.0 where empty; top image row is v=1",
+        matrix_layout="row-major, applied as M @ v (column vectors)",
+        view=_matrix(frustum.view),
+        proj=_matrix(frustum.proj),
+        view_proj=_matrix(frustum.view_proj),
+        eye=_vector(frustum.eye),
+        sun_direction=_vector(frustum.view[2, :3]),
+        sun_angle=float(sun.get("angle", 0.0)),
+        near=frustum.near,
+        far=frustum.far,
+        depth_range=frustum.far - frustum.near,
+        extent=frustum.extent,
+        texel_size=max(texel_xy),
+        texel_size_xy=tuple(texel_xy),
+        receiver_box=Box(_vector(frustum.receiver_box[0]), _vector(frustum.receiver_box[1])),
+        bias=ShadowBias(
+            unit="texels of texel_size metres",
+            constant=options.constant_bias,
+            slope=options.slope_bias,
+            normal_offset=options.normal_offset,
+        ),
+        pcf_radius=options.pcf_radius,
+    )

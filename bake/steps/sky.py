@@ -32,7 +32,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..blender import SCRIPTS, run_blender_script
+from runtime.contract import SeaPlane, SkyData
+
+from ..blender import run_blender_script
 from ..errors import BakeError
 from ..formats.exr import write_exr
 from ..ibl.cubemap import read_panorama
@@ -43,9 +45,8 @@ log = logging.getLogger(__name__)
 NAME = "sky"
 DEPENDS: tuple[str, ...] = ("markers",)
 READS_BLEND = True
-SOURCES = (SCRIPTS / "render_environment.py", SCRIPTS / "job.py")
-IBL_FILE = "env/sky.exr"
-DISPLAY_FILE = "env/sky_display.exr"
+IBL_FILE = SkyData.IBL
+DISPLAY_FILE = SkyData.DISPLAY
 MAPPING = "equirectangular, glTF axes: u = 0.5 + atan2(z, x)/2pi, v = acos(y)/pi (v = 0 on top)"
 
 # Sky strength per W/m^2 of sun-lamp irradiance, used when the .blend has no sky world: the
@@ -201,7 +202,7 @@ def horizon_radiance(pano: np.ndarray) -> list[float]:
     return [float(c) for c in pano[h // 2 - 1 : h // 2 + 1].mean(axis=(0, 1))[:3]]
 
 
-def run(ctx: StepContext, options: Options) -> dict:
+def run(ctx: StepContext, options: Options) -> SkyData:
     check_options(options.width, options.samples, f"bake/steps/{NAME}.py")
     markers = ctx.deps["markers"].data
     job = base_job(ctx, "sky", options.sky, options.sea)
@@ -231,24 +232,24 @@ def run(ctx: StepContext, options: Options) -> dict:
         options.samples,
     )
     ctx.progress(1.0)
-    return {
-        "file": IBL_FILE,
-        "display_file": DISPLAY_FILE if options.display else None,
-        "mapping": MAPPING,
-        "width": options.width,
-        "height": options.width // 2,
-        "samples": options.samples,
-        "denoise": options.denoise,
-        "seed": options.seed,
-        "sky_type": sky["sky_type"],
-        "sky_source": sky["source"],
-        "sky_strength": sky["strength"],
-        "altitude": sky["altitude"],
-        "sun_elevation_deg": math.degrees(sun["elevation"]),
+    return SkyData(
+        file=IBL_FILE,
+        display_file=DISPLAY_FILE if options.display else None,
+        mapping=MAPPING,
+        width=options.width,
+        height=options.width // 2,
+        samples=options.samples,
+        denoise=options.denoise,
+        seed=options.seed,
+        sky_type=sky["sky_type"],
+        sky_source=sky["source"],
+        sky_strength=sky["strength"],
+        altitude=sky["altitude"],
+        sun_elevation_deg=math.degrees(sun["elevation"]),
         # Blender's sky rotation: from glTF -Z (Blender +Y) toward +X, seen from above.
-        "sun_azimuth_deg": math.degrees(sun["rotation"]),
-        "sun_disc_in_ibl": False,
-        "position": position,
-        "sea": job["sea"],
-        "horizon_radiance": horizon_radiance(pano),
-    }
+        sun_azimuth_deg=math.degrees(sun["rotation"]),
+        sun_disc_in_ibl=False,
+        position=position,
+        sea=SeaPlane(**job["sea"]),
+        horizon_radiance=horizon_radiance(pano),
+    )

@@ -25,6 +25,7 @@ import numpy as np
 from pxr import Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdValidation, Vt
 
 from runtime import gltf_model
+from runtime.contract import SceneData, UsdData
 from runtime.gltf_model import GltfError, Material, TextureRef
 
 from ..errors import BakeError
@@ -35,8 +36,7 @@ log = logging.getLogger(__name__)
 NAME = "usd"
 DEPENDS: tuple[str, ...] = ("scene",)
 READS_BLEND = False
-SOURCES = (Path(gltf_model.__file__),)
-FILE = "scene.usda"
+FILE = UsdData.FILE
 
 
 @dataclass(frozen=True)
@@ -159,9 +159,9 @@ def validate_usd(path: Path, warnings: bool = False) -> list[str]:
     return [f"{e.GetIdentifier()}: {e.GetMessage()}" for e in errors if e.GetType() in kinds]
 
 
-def run(ctx: StepContext, options: Options) -> dict:
+def run(ctx: StepContext, options: Options) -> UsdData:
     scene = ctx.deps["scene"]
-    gltf = scene.path(scene.data.get("gltf", "scene.gltf"))
+    gltf = scene.path(scene.read(SceneData).gltf)
     with tempfile.TemporaryDirectory(prefix="seacabin-usd-") as tmp:
         # Lay the stage beside its textures, as in the baked set, so the check sees them.
         check_dir = Path(tmp)
@@ -177,4 +177,4 @@ def run(ctx: StepContext, options: Options) -> dict:
         if problems:
             raise BakeError(ctx.out_dir / FILE, f"USD validation failed: {problems[0]}")
         shutil.copyfile(check_dir / FILE, ctx.out_dir / FILE)
-    return {"usd": FILE, **info}
+    return UsdData(usd=FILE, **info)

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..bakeset import BakedSetError
+from ..contract import OceanData
 
 GRAVITY = 9.81
 
@@ -57,16 +58,13 @@ def read_exr(path: Path) -> np.ndarray:
     return np.asarray(data, dtype=np.float32)
 
 
-def load_spectrum(path: Path, data: dict) -> OceanSpectrum:
+def load_spectrum(path: Path, data: OceanData) -> OceanSpectrum:
     """The baked spectrum from `ocean/h0.exr` and the ocean step's manifest data.
 
     Raises BakedSetError (names the file, says `make bake`) when either does not fit.
     """
-    try:
-        n = int(data["n"])
-        patches = tuple(float(c["patch_size"]) for c in data["cascades"])
-    except (KeyError, TypeError, ValueError) as exc:
-        raise BakedSetError(path, f"the ocean step's manifest data lacks {exc}") from None
+    n = data.n
+    patches = tuple(c.patch_size for c in data.cascades)
     try:
         image = read_exr(path)
     except OSError as exc:
@@ -77,8 +75,8 @@ def load_spectrum(path: Path, data: dict) -> OceanSpectrum:
     return OceanSpectrum(
         h0=image.reshape(len(patches), n, n, 4),
         patch_sizes=patches,
-        choppiness=float(data.get("choppiness", 1.0)),
-        gravity=float(data.get("gravity", GRAVITY)),
+        choppiness=data.choppiness,
+        gravity=data.gravity,
     )
 
 

@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING
 import moderngl
 import numpy as np
 
+from ..contract import MirrorMarker
 from ..frame import Camera, Frame
 from ..gl_raw import (
     GL_ALWAYS,
@@ -79,10 +80,10 @@ def reflected_camera(camera: Camera, plane) -> Camera:
     return Camera(eye, camera.view @ r, camera.proj, camera.near, camera.far)
 
 
-def ordered_outline(mirror: dict) -> np.ndarray:
+def ordered_outline(mirror: MirrorMarker) -> np.ndarray:
     """The mirror's corners in order around its centre (the marker lists them unordered)."""
-    corners = np.asarray(mirror["corners"], np.float64)
-    n = np.asarray(mirror["normal"], np.float64)
+    corners = np.asarray(mirror.corners, np.float64)
+    n = np.asarray(mirror.normal, np.float64)
     center = corners.mean(axis=0)
     u = corners[np.argmax(np.linalg.norm(corners - center, axis=1))] - center
     u -= n * np.dot(u, n) / np.dot(n, n)
@@ -152,21 +153,21 @@ class MirrorPass:
         self.mirrors = [self._prepare(m) for m in scene.mirrors]
         self.mirrors = [m for m in self.mirrors if m is not None]
 
-    def _prepare(self, mirror: dict) -> dict | None:
+    def _prepare(self, mirror: MirrorMarker) -> dict | None:
         names = [p.node_name for p in self.scene.model.primitives]
         prims = [
             gpu
             for gpu, name in zip(self.scene.primitives, names, strict=True)
-            if gpu.is_mirror and name == mirror["name"]
+            if gpu.is_mirror and name == mirror.name
         ]
         if not prims:
-            log.warning("mirror %s: no mesh of that name in the glTF; not drawn", mirror["name"])
+            log.warning("mirror %s: no mesh of that name in the glTF; not drawn", mirror.name)
             return None
-        plane = np.asarray(mirror["plane"], np.float64)
+        plane = np.asarray(mirror.plane, np.float64)
         plane = plane / np.linalg.norm(plane[:3])
         buffers = [(p.vao_buffers[0], p.vao_buffers[1]) for p in prims]
         return {
-            "name": mirror["name"],
+            "name": mirror.name,
             "plane": plane,
             "outline": ordered_outline(mirror),
             "mask": [self._vao(self.mask_program, vbo, ibo) for vbo, ibo in buffers],

@@ -14,6 +14,7 @@ from statistics import NormalDist
 import moderngl
 import numpy as np
 
+from ..contract import OceanData
 from ..frame import Frame, Settings
 from ..glsl import ProgramCache
 from ..mathutil import gl_bytes
@@ -123,9 +124,9 @@ class OceanPass:
     ) -> None:
         self.ctx, self.scene = ctx, scene
         self.look = look or OceanLook()
-        data = scene.bakeset.step("ocean")
+        data = scene.bakeset.read(OceanData)
         self.data = data
-        self.baked = load_spectrum(scene.bakeset.path(data.get("file", "ocean/h0.exr")), data)
+        self.baked = load_spectrum(scene.bakeset.path(data.file), data)
         self.spectrum = self.baked  # the baked one under the runtime controls (see apply)
         self.controls: tuple[float, float | None] = (1.0, None)  # (amplitude, choppiness)
         self._baked_lost: np.ndarray | None = None
@@ -141,14 +142,12 @@ class OceanPass:
         self.sim.slope.anisotropy = 1.0 if software_renderer(ctx) else self.look.anisotropy
         texels = [p / self.spectrum.n for p in self.spectrum.patch_sizes]
         unit = max(min(texels), self.look.min_unit)
-        self.layout = TileLayout.covering(
-            float(data.get("extent", 6000.0)), unit, self.look.tile_quads
-        )
+        self.layout = TileLayout.covering(data.extent, unit, self.look.tile_quads)
         self.tiles = OceanTiles(ctx, self.layout)
         self.program = programs.program("ocean_surface.glsl", "ocean_surface.glsl")
         self.vao = self.tiles.vertex_array(self.program)
-        self.level = float(data.get("level", 0.0))
-        self.sky = getattr(scene, "sky_cubemap", None)
+        self.level = data.level
+        self.sky = scene.sky_cubemap
         if self.sky is None:
             log.warning("ocean: the scene has no sky cubemap; reflecting a uniform sky colour")
         self._dummy_cube = ctx.texture_cube((1, 1), 4, dtype="f2")
@@ -189,14 +188,14 @@ class OceanPass:
             self._baked_lost = np.zeros((MAX_CASCADES, MIP_TABLE))
             self._baked_lost[: spec.cascades] = lost_slope_variance(self.baked)
         self._set(p, "u_lost_slope_var", (amp2 * self._baked_lost).ravel().tolist())
-        base = float(self.data.get("unresolved_slope_variance", 0.0))
+        base = self.data.unresolved_slope_variance
         self._set(p, "u_base_slope_var", amp2 * base)
-        rms = [float(x.get("rms_height", 0.0)) for x in self.data.get("cascades", [])]
+        rms = [c.rms_height for c in self.data.cascades]
         baked_rms = float(np.sqrt(np.sum(np.square(rms)))) or 0.1
         self._set(p, "u_height_rms", np.sqrt(amp2) * baked_rms)  # the shader guards 0
         foam_j = look.foam_jacobian
         if foam_j is None:
-            foam_j = foam_threshold(spec, float(self.data.get("wind_speed", 7.0)), look.foam_width)
+            foam_j = foam_threshold(spec, self.data.wind_speed, look.foam_width)
         self._set(p, "u_foam_jacobian", foam_j)
         self._set(p, "u_lambda2", spec.choppiness**2)
 
@@ -240,11 +239,8 @@ class OceanPass:
         self._set(p, "u_camera", tuple(float(x) for x in position))
         self._set(p, "u_clip_plane", tuple(float(x) for x in frame.clip_plane))
         sun = self.scene.sun
-        irradiance = getattr(sun, "radiance", None)
-        if irradiance is None:
-            irradiance = sun.irradiance
         self._set(p, "u_sun_dir", tuple(float(x) for x in sun.direction))
-        self._set(p, "u_sun_irradiance", tuple(float(x) for x in irradiance))
+        self._set(p, "u_sun_irradiance", tuple(float(x) for x in sun.irradiance))
         self._set(p, "u_has_sky", self.sky is not None)
         self._set(p, "u_fog", bool(settings.fog))
         self._set(p, "u_fog_density", self.look.fog_density)

@@ -104,7 +104,7 @@ def test_step_writes_the_lut(tmp_path):
         StepContext(blend=tmp_path / "x.blend", scene="x", out_dir=tmp_path, deps={}), options
     )
     image = read_ktx2(tmp_path / step.OUTPUT)
-    assert data["file"] == step.OUTPUT == "ibl/brdf_lut.ktx2"
+    assert data.file == step.OUTPUT == "ibl/brdf_lut.ktx2"
     assert (
         image.vk_format == 83 and not image.is_cubemap and (image.width, image.height) == (32, 32)
     )

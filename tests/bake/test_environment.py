@@ -24,6 +24,7 @@ from bake.pipeline import StepContext, StepResult
 from bake.steps import markers as markers_step
 from bake.steps import probes as probes_step
 from bake.steps import sky as sky_step
+from runtime.contract import MarkersData, SunMarker, encode
 from tests.conftest import build_fixture_blend
 
 pytestmark = pytest.mark.slow
@@ -80,15 +81,15 @@ def angle_deg(dirs: np.ndarray, d: np.ndarray) -> np.ndarray:
 def env(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("env")
     blend = build_fixture_blend(tmp / "probe.blend", script="build_probe_scene.py")
-    data = markers_step.run(StepContext(blend, "probe", tmp / "markers", {}), None)
+    data = encode(markers_step.run(StepContext(blend, "probe", tmp / "markers", {}), None))
     deps = {"markers": StepResult("markers", "-", tmp / "markers", {}, data, {})}
     sky_opt = replace(sky_step.PROFILES["preview"], width=128, samples=8)
     probe_opt = replace(probes_step.PROFILES["preview"], width=64, samples=8)
     sky_dir, probe_dir = tmp / "sky", tmp / "probes"
     sky_dir.mkdir()
     probe_dir.mkdir()
-    sky_data = sky_step.run(StepContext(blend, "probe", sky_dir, deps), sky_opt)
-    probe_data = probes_step.run(StepContext(blend, "probe", probe_dir, deps), probe_opt)
+    sky_data = encode(sky_step.run(StepContext(blend, "probe", sky_dir, deps), sky_opt))
+    probe_data = encode(probes_step.run(StepContext(blend, "probe", probe_dir, deps), probe_opt))
     probes = {p["name"]: read(probe_dir / p["file"]) for p in probe_data["probes"]}
     return {
         "markers": data,
@@ -295,24 +296,26 @@ def test_probe_data_carries_the_markers(env):
 
 def test_a_scene_without_probes_gets_an_empty_list(tmp_path):
     """No probe markers: no Blender run, no files, an empty list in the manifest."""
-    deps = {"markers": StepResult("markers", "-", tmp_path, {}, {"probes": []}, {})}
+    sun = SunMarker("Sun", (0.0, 1.0, 0.0), (1.0, 1.0, 1.0), 3.0, 0.01)
+    markers = encode(MarkersData(sun, (), None, None, (), ()))
+    deps = {"markers": StepResult("markers", "-", tmp_path, {}, markers, {})}
     ctx = StepContext(tmp_path / "none.blend", "none", tmp_path, deps)
     data = probes_step.run(ctx, probes_step.PROFILES["preview"])
-    assert data["probes"] == [] and not any(tmp_path.iterdir())
+    assert data.probes == () and not any(tmp_path.iterdir())
 
 
 def test_a_blend_without_a_sky_world_gets_the_default_sky(test_blend, tmp_path):
     """tests/fixtures/build_test_scene.py has no world and no probes: the sky falls back to
     SkyModel with strength = sun strength (3 W/m^2) / 143.5, and the probe list is empty."""
-    data = markers_step.run(StepContext(test_blend, "test", tmp_path / "m", {}), None)
+    data = encode(markers_step.run(StepContext(test_blend, "test", tmp_path / "m", {}), None))
     deps = {"markers": StepResult("markers", "-", tmp_path / "m", {}, data, {})}
     opt = replace(sky_step.PROFILES["preview"], width=32, samples=2, display=False)
     (tmp_path / "sky").mkdir()
-    sky = sky_step.run(StepContext(test_blend, "test", tmp_path / "sky", deps), opt)
+    sky = encode(sky_step.run(StepContext(test_blend, "test", tmp_path / "sky", deps), opt))
     assert sky["sky_source"] == "defaults" and sky["sky_type"] == "MULTIPLE_SCATTERING"
     assert sky["sky_strength"] == pytest.approx(3.0 / 143.5, rel=1e-6)
     assert sky["display_file"] is None and not (tmp_path / "sky" / sky_step.DISPLAY_FILE).exists()
     assert read(tmp_path / "sky" / sky["file"]).shape == (16, 32, 3)
     popt = replace(probes_step.PROFILES["preview"], width=32, samples=2)
     probes = probes_step.run(StepContext(test_blend, "test", tmp_path / "p", deps), popt)
-    assert probes["probes"] == []
+    assert probes.probes == ()

@@ -26,6 +26,7 @@ from bake import ocean_spectrum as osp
 from bake.errors import BakeError
 from bake.pipeline import StepContext, StepResult
 from bake.steps import ocean as ocean_step
+from runtime.contract import encode
 from runtime.ocean import read_exr
 
 G = 9.81
@@ -153,7 +154,7 @@ def _markers(tmp_path, sea) -> StepContext:
 def test_step_writes_h0_and_falls_back_to_option_defaults(tmp_path):
     ctx = _markers(tmp_path, {"level": 1.5, "wind_speed": 6.0})
     options = ocean_step.PROFILES["preview"]
-    data = ocean_step.run(ctx, options)
+    data = encode(ocean_step.run(ctx, options))
     assert data["level"] == 1.5 and data["wind_speed"] == 6.0
     assert data["patch_size"] == options.patch_size and data["choppiness"] == options.choppiness
     assert data["wind_direction"] == list(options.wind_direction)
@@ -173,7 +174,7 @@ def test_step_writes_h0_and_falls_back_to_option_defaults(tmp_path):
 
 def test_step_without_sea_marker_uses_defaults(tmp_path):
     data = ocean_step.run(_markers(tmp_path, None), ocean_step.PROFILES["preview"])
-    assert data["wind_speed"] == ocean_step.Options().wind_speed
+    assert data.wind_speed == ocean_step.Options().wind_speed
 
 
 @pytest.mark.parametrize(

@@ -28,6 +28,7 @@ from runtime.gl import check_gl_error, create_headless_context
 from runtime.glsl import ProgramCache
 from runtime.mathutil import look_at, perspective
 from runtime.passes.ocean import OceanLook, OceanPass
+from runtime.scene import Sun
 
 FRAMES = Path("/tmp/ocean_frames")
 ZENITH = np.array([0.10, 0.25, 0.65])
@@ -82,8 +83,8 @@ class FakeBakeset:
     def path(self, rel: str) -> Path:
         return self.root / rel
 
-    def step(self, name: str) -> dict:
-        return self.data[name]
+    def read(self, record: type):
+        return self.data[record.STEP]
 
 
 def bake_sea(out_dir: Path, sea: dict, options: ocean_step.Options) -> FakeBakeset:
@@ -106,7 +107,7 @@ def synthetic_scene(ctx, out_dir: Path, n: int = 64, sea: dict | None = None, sk
     cube = sky_cubemap(ctx, 64, lambda d: sky_radiance(d, sun_dir)) if sky is True else sky
     return SimpleNamespace(
         bakeset=bakeset,
-        sun=SimpleNamespace(direction=sun_dir, radiance=radiance),
+        sun=Sun(sun_dir, radiance, 0.0),
         sky_cubemap=cube,
     )
 

@@ -5,13 +5,36 @@ is the only thing drawn into a cleared target)."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
+from runtime.contract import OceanCascade, OceanData
 from runtime.frame import Settings
 from runtime.panel import OceanControls, Panel, Stats
 
 SIZE = (640, 360)
+OCEAN = OceanData(
+    file=OceanData.H0,
+    layout="rgba32f",
+    n=16,
+    cascades=(OceanCascade(64.0, 0.0, None, 0.3),),
+    spectrum="phillips",
+    seed=1,
+    gravity=9.81,
+    level=0.0,
+    extent=2000.0,
+    wind_speed=8.0,
+    wind_direction=(1.0, 0.0),
+    amplitude=1.0,
+    choppiness=1.0,
+    patch_size=64.0,
+    suppression_length=0.05,
+    upwind=0.25,
+    significant_wave_height=1.2,
+    unresolved_slope_variance=0.0,
+)
 
 
 @pytest.fixture
@@ -55,7 +78,8 @@ def test_help_window_is_on_the_right(panel):
 
 
 def test_ocean_controls_from_bake():
-    controls = OceanControls.from_bake({"wind_speed": 12.5, "amplitude": 0.5, "choppiness": "x"})
-    assert (controls.wind_speed, controls.amplitude, controls.choppiness) == (12.5, 0.5, 1.0)
+    baked = replace(OCEAN, wind_speed=12.5, amplitude=0.5, choppiness=1.3)
+    controls = OceanControls.from_bake(baked)
+    assert (controls.wind_speed, controls.amplitude, controls.choppiness) == (12.5, 0.5, 1.3)
     assert controls.baked_wind_speed == 12.5
     assert OceanControls.from_bake(None) == OceanControls()

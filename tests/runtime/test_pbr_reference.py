@@ -50,6 +50,7 @@ def sphere_on_plane(tmp_path_factory):
     markers["cameras"] = [
         {
             "name": "front",
+            "order": 0,
             "position": EYE.tolist(),
             "forward": forward.tolist(),
             "up": up.tolist(),

@@ -13,6 +13,7 @@ import pytest
 
 from runtime.camera_path import FlyCamera
 from runtime.cli import main
+from runtime.contract import CameraPreset
 from runtime.recording import frame_count, orbit_path
 
 FPS = 12  # a 2 s clip of 24 frames keeps the test short on llvmpipe
@@ -61,12 +62,12 @@ def test_bad_options_are_one_line(baked_test_scene, tmp_path, capsys, args, mess
 def test_orbit_starts_on_the_preset_and_keeps_the_pivot_in_view():
     """s = 0 is the preset itself; at every s the camera looks straight at the pivot, and the
     distance to it shrinks by the dolly fraction at s = 1/2 (the rotation keeps lengths)."""
-    preset = {"position": [0.0, 1.0, 4.0], "forward": [0.0, 0.0, -1.0], "yfov": 0.8}
+    preset = CameraPreset("p", 0, (0.0, 1.0, 4.0), (0.0, 0.0, -1.0), (0.0, 1.0, 0.0), 0.8, 0.1, 100)
     pivot = np.array([0.0, 1.0, 0.0])
     path = orbit_path(preset, None, pivot)
     start = path(0.0)
-    np.testing.assert_allclose(start.position, preset["position"], atol=1e-9)
-    np.testing.assert_allclose(start.forward, preset["forward"], atol=1e-9)
+    np.testing.assert_allclose(start.position, preset.position, atol=1e-9)
+    np.testing.assert_allclose(start.forward, preset.forward, atol=1e-9)
     for s in (0.1, 0.25, 0.5, 0.8):
         cam: FlyCamera = path(s)
         to_pivot = pivot - cam.position

@@ -1,0 +1,433 @@
+"""The bake contract: what baked/<scene>/manifest.json holds, as typed records.
+
+One frozen dataclass per bake step's manifest data (`steps.<step>.data`). The bake's steps
+return these records and the pipeline serialises them with `encode`; the runtime reads them
+with `BakedSet.read(ShadowData)`, which `decode`s and checks every field. So no key and no
+default is spelled on both sides, and a damaged manifest fails with one line naming the key
+path, e.g. `manifest.json: steps.shadow.data.bias: missing; run `make bake``.
+
+Adding a field or a record is one line here (plus the step that fills it). A field is required
+unless it is declared with `optional()` (absent in the JSON means None, and None is omitted).
+Vectors are glTF world coordinates (metres, +Y up); matrices are row-major, applied as M @ v.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, ClassVar, TypeVar, Union
+
+SCHEMA_VERSION = 1
+FIX = "run `make bake`"
+
+Vec2 = tuple[float, float]
+Vec3 = tuple[float, float, float]
+Vec4 = tuple[float, float, float, float]
+Mat4 = tuple[Vec4, Vec4, Vec4, Vec4]
+JSON = Any  # free-form JSON (reports for people, never read by the runtime)
+
+
+class BakedSetError(Exception):
+    """A baked set the runtime cannot use: `.path` (the file) and `.problem`; one line."""
+
+    def __init__(self, path: Path | str, problem: str) -> None:
+        self.path = Path(path)
+        self.problem = " ".join(str(problem).split())
+        super().__init__(f"{self.path}: {self.problem}; {FIX}")
+
+
+def optional() -> Any:
+    """A field that may be absent from the JSON (then None); None is not written."""
+    return field(default=None, metadata={"optional": True})
+
+
+# --- markers (bake/steps/markers.py, from blender_scripts/markers.py) -------------------------
+
+
+@dataclass(frozen=True)
+class Box:
+    min: Vec3
+    max: Vec3
+
+
+@dataclass(frozen=True)
+class SunMarker:
+    name: str
+    direction: Vec3  # unit vector from the scene toward the sun
+    color: Vec3  # linear RGB
+    strength: float  # irradiance on a plane facing the sun, W/m^2 (Blender sun strength)
+    angle: float  # angular diameter, radians
+
+
+@dataclass(frozen=True)
+class MirrorMarker:
+    name: str
+    normal: Vec3  # toward the room
+    center: Vec3
+    plane: Vec4  # n.x + d = 0
+    corners: tuple[Vec3, ...]
+
+
+@dataclass(frozen=True)
+class SeaMarker:
+    """The sea object's settings; the ocean step's Options fill what the scene leaves out."""
+
+    level: float  # world Y of the mean surface, m
+    wind_direction: Vec2  # unit (x, z), where the wind blows to
+    extent: float | None = optional()
+    wind_speed: float | None = optional()
+    amplitude: float | None = optional()
+    choppiness: float | None = optional()
+    patch_size: float | None = optional()
+
+
+@dataclass(frozen=True)
+class ProbeMarker:
+    name: str
+    position: Vec3
+    box: Box  # influence box
+
+
+@dataclass(frozen=True)
+class CameraPreset:
+    name: str
+    order: int
+    position: Vec3
+    forward: Vec3
+    up: Vec3
+    yfov: float  # vertical field of view, radians
+    near: float
+    far: float
+
+
+@dataclass(frozen=True)
+class MarkersData:
+    STEP: ClassVar[str] = "markers"
+    sun: SunMarker
+    mirrors: tuple[MirrorMarker, ...]
+    sea: SeaMarker | None
+    camera_box: Box | None
+    probes: tuple[ProbeMarker, ...]
+    cameras: tuple[CameraPreset, ...]
+
+
+# --- geometry -------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class MaterialFiles:
+    base_color: str
+    normal: str
+    arm: str  # R = occlusion, G = roughness, B = metallic
+
+
+@dataclass(frozen=True)
+class SceneData:
+    STEP: ClassVar[str] = "scene"
+    GLTF: ClassVar[str] = "scene.gltf"
+    gltf: str
+    light_units: str
+    materials: dict[str, MaterialFiles]
+    untextured_materials: tuple[str, ...]
+    zero_tangents_replaced: int
+    meshes: JSON  # per-mesh cleanup and UV report
+
+
+@dataclass(frozen=True)
+class UsdData:
+    STEP: ClassVar[str] = "usd"
+    FILE: ClassVar[str] = "scene.usda"
+    usd: str
+    meshes: int
+    materials: int
+
+
+# --- sun shadow -----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ShadowBias:
+    unit: str
+    constant: float  # texels along the light ray
+    slope: float  # texels along the ray, times tan(incidence)
+    normal_offset: float  # texels along the normal, times sin(incidence)
+
+
+@dataclass(frozen=True)
+class ShadowData:
+    STEP: ClassVar[str] = "shadow"
+    MAP: ClassVar[str] = "shadow/sun_depth.exr"
+    map: str
+    size: tuple[int, int]
+    encoding: str
+    matrix_layout: str
+    view: Mat4
+    proj: Mat4
+    view_proj: Mat4
+    eye: Vec3
+    sun_direction: Vec3
+    sun_angle: float
+    near: float
+    far: float
+    depth_range: float
+    extent: Vec2
+    texel_size: float
+    texel_size_xy: Vec2
+    receiver_box: Box
+    bias: ShadowBias
+    pcf_radius: float  # texels
+
+
+# --- ocean ----------------------------------------------------------------------------------
+
+# m/s (U10): the wind the bake assumes when the sea marker sets none, and the one the viewer's
+# panel shows for a set baked without an ocean.
+DEFAULT_WIND_SPEED = 7.0
+
+
+@dataclass(frozen=True)
+class OceanCascade:
+    patch_size: float  # m
+    k_min: float  # rad/m
+    k_max: float | None  # rad/m; None: no upper limit
+    rms_height: float  # m, expected from the spectrum
+
+
+@dataclass(frozen=True)
+class OceanData:
+    STEP: ClassVar[str] = "ocean"
+    H0: ClassVar[str] = "ocean/h0.exr"
+    file: str
+    layout: str
+    n: int
+    cascades: tuple[OceanCascade, ...]
+    spectrum: str
+    seed: int
+    gravity: float
+    level: float
+    extent: float
+    wind_speed: float
+    wind_direction: Vec2
+    amplitude: float
+    choppiness: float
+    patch_size: float
+    suppression_length: float
+    upwind: float
+    significant_wave_height: float
+    unresolved_slope_variance: float
+
+
+# --- environment ----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SeaPlane:
+    color: Vec3
+    roughness: float
+    ior: float
+    half_size: float
+    level: float
+
+
+@dataclass(frozen=True)
+class SkyData:
+    STEP: ClassVar[str] = "sky"
+    IBL: ClassVar[str] = "env/sky.exr"
+    DISPLAY: ClassVar[str] = "env/sky_display.exr"
+    file: str
+    display_file: str | None
+    mapping: str
+    width: int
+    height: int
+    samples: int
+    denoise: bool
+    seed: int
+    sky_type: str
+    sky_source: str
+    sky_strength: float
+    altitude: float
+    sun_elevation_deg: float
+    sun_azimuth_deg: float
+    sun_disc_in_ibl: bool
+    position: Vec3
+    sea: SeaPlane
+    horizon_radiance: Vec3
+
+
+@dataclass(frozen=True)
+class ProbePanorama:
+    name: str
+    position: Vec3
+    box: Box
+    file: str
+
+
+@dataclass(frozen=True)
+class ProbesData:
+    STEP: ClassVar[str] = "probes"
+    width: int
+    height: int
+    samples: int
+    denoise: bool
+    mapping: str
+    probes: tuple[ProbePanorama, ...]
+    sky_type: str | None = optional()  # absent when there is no probe
+
+
+@dataclass(frozen=True)
+class IblEnvironment:
+    """One environment's IBL files (ibl/<env>/{cubemap,specular,irradiance}.ktx2, sh9.json)."""
+
+    files: tuple[str, ...]
+    size: int
+    specular_levels: int  # mip m holds perceptual roughness m / (levels - 1)
+    samples: int
+    sh9_irradiance: tuple[Vec3, ...]  # E/pi convention
+
+
+@dataclass(frozen=True)
+class IblSky(IblEnvironment):
+    horizon_radiance: Vec3  # mean radiance at the horizon: the colour fog fades to
+    display: str | None = optional()  # the skybox cube, with the sun disc
+
+
+@dataclass(frozen=True)
+class IblProbe(IblEnvironment):
+    name: str
+    position: Vec3
+    box: Box  # influence box (box projection)
+
+
+@dataclass(frozen=True)
+class IblData:
+    STEP: ClassVar[str] = "ibl"
+    sky: IblSky
+    probes: tuple[IblProbe, ...]
+
+
+@dataclass(frozen=True)
+class BrdfLutData:
+    STEP: ClassVar[str] = "brdf_lut"
+    FILE: ClassVar[str] = "ibl/brdf_lut.ktx2"
+    file: str
+    size: int
+    format: str
+    u: str
+    v: str
+    r: str
+    g: str
+
+
+RECORDS: tuple[type, ...] = (
+    MarkersData,
+    SceneData,
+    UsdData,
+    ShadowData,
+    OceanData,
+    SkyData,
+    ProbesData,
+    IblData,
+    BrdfLutData,
+)
+RECORD_OF_STEP: dict[str, type] = {r.STEP: r for r in RECORDS}
+
+# --- encoding and decoding ------------------------------------------------------------------
+
+R = TypeVar("R")
+
+
+def encode(record: Any) -> Any:
+    """A record as JSON-ready data (tuples as lists; optional fields left out when None)."""
+    if dataclasses.is_dataclass(record) and not isinstance(record, type):
+        out = {}
+        for f in dataclasses.fields(record):
+            value = getattr(record, f.name)
+            if value is None and f.metadata.get("optional"):
+                continue
+            out[f.name] = encode(value)
+        return out
+    if isinstance(record, (list, tuple)):
+        return [encode(v) for v in record]
+    if isinstance(record, dict):
+        return {str(k): encode(v) for k, v in record.items()}
+    return record
+
+
+def decode(cls: type[R], data: Any, where: Path | str, key: str) -> R:
+    """`data` (parsed JSON) as a `cls` record; BakedSetError(where, "<key path>: <problem>")."""
+    return _decode(cls, data, Path(where), key)
+
+
+def _hints(cls: type) -> dict[str, Any]:
+    return typing.get_type_hints(cls)
+
+
+def _fail(where: Path, key: str, problem: str) -> BakedSetError:
+    return BakedSetError(where, f"{key}: {problem}")
+
+
+def _describe(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _decode(tp: Any, value: Any, where: Path, key: str) -> Any:
+    origin = typing.get_origin(tp)
+    if tp is Any:
+        return value
+    if origin in (Union, types.UnionType):
+        args = typing.get_args(tp)
+        if value is None and type(None) in args:
+            return None
+        (inner,) = [a for a in args if a is not type(None)]
+        return _decode(inner, value, where, key)
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, dict):
+            raise _fail(where, key, f"expected an object, got {_describe(value)}")
+        hints = _hints(tp)
+        kwargs = {}
+        for f in dataclasses.fields(tp):
+            if f.name not in value:
+                if f.metadata.get("optional"):
+                    continue
+                raise _fail(where, f"{key}.{f.name}", "missing")
+            kwargs[f.name] = _decode(hints[f.name], value[f.name], where, f"{key}.{f.name}")
+        return tp(**kwargs)
+    if origin is tuple:
+        args = typing.get_args(tp)
+        if not isinstance(value, list):
+            raise _fail(where, key, f"expected a list, got {_describe(value)}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            args = (args[0],) * len(value)
+        elif len(value) != len(args):
+            raise _fail(where, key, f"expected {len(args)} values, got {len(value)}")
+        items = enumerate(zip(args, value, strict=True))
+        return tuple(_decode(a, v, where, f"{key}[{i}]") for i, (a, v) in items)
+    if origin is dict:
+        _, value_type = typing.get_args(tp)
+        if not isinstance(value, dict):
+            raise _fail(where, key, f"expected an object, got {_describe(value)}")
+        return {k: _decode(value_type, v, where, f"{key}.{k}") for k, v in value.items()}
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise _fail(where, key, f"expected true or false, got {_describe(value)}")
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise _fail(where, key, f"expected an integer, got {_describe(value)}")
+        return value
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise _fail(where, key, f"expected a number, got {_describe(value)}")
+        if not math.isfinite(value):
+            raise _fail(where, key, f"expected a finite number, got {_describe(value)}")
+        return float(value)
+    if tp is str:
+        if not isinstance(value, str):
+            raise _fail(where, key, f"expected a string, got {_describe(value)}")
+        return value
+    raise TypeError(f"runtime/contract.py: no decoder for {tp!r} ({key})")
