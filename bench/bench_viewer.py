@@ -94,7 +94,7 @@ def run() -> list[dict]:
         scene = Scene(ctx, BakedSet(scene_dir))
         renderer = Renderer(ctx, scene, SIZE)
         timers = PassTimers(ctx, history=FRAMES)
-        timed = timers.instrument(renderer)
+        timed = timers.instrument(renderer.passes)
         log.info("timing passes %s of %s", ", ".join(timed), scene_dir)
         output = OffscreenOutput(ctx, SIZE)
         rows = []

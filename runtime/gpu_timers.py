@@ -1,7 +1,7 @@
 """Per-pass GPU timings: GL_TIME_ELAPSED queries (moderngl `ctx.query(time=True)`) on a GPU,
 glFinish-to-glFinish wall time on a software rasterizer.
 
-Usage: `timers.instrument(renderer)` wraps each pass's draw in `with timers.scope(name):` (or
+Usage: `timers.instrument(renderer.passes)` wraps each pass's draw in `with timers.scope(name):` (or
 code calls `scope` itself); the owner of the frame loop calls `timers.end_frame()` once per
 frame and reads `timers.results()` (ms, averaged over the last `history` frames).
 
@@ -26,10 +26,12 @@ from __future__ import annotations
 import logging
 import time
 from collections import defaultdict, deque
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 
 import moderngl
+
+from .passes import RenderPass
 
 log = logging.getLogger(__name__)
 
@@ -118,20 +120,20 @@ class PassTimers:
             if self._stack:
                 self._start(self._stack[-1])
 
-    def instrument(self, renderer: object) -> list[str]:
-        """Time every pass of a runtime.renderer.Renderer: each attribute with a `draw` method
-        gets a timed `draw` on the instance, named after the attribute ("pbr", "mirror", ...).
+    def instrument(self, passes: Iterable[RenderPass]) -> list[str]:
+        """Time every pass in `passes` (a runtime.renderer.Renderer's `passes` list): each
+        gets a timed `draw` on the instance, scoped by the pass's name ("pbr", "mirror", ...).
 
-        This keeps renderer.py free of timing code and picks up passes added there later.
-        Returns the names of the passes it wrapped.
+        This keeps renderer.py free of timing code and picks up passes added to its list.
+        Returns the names of the passes it wrapped (a pass already wrapped is left as it is).
         """
         names = []
-        for name, obj in list(vars(renderer).items()):
-            draw = getattr(obj, "draw", None)
-            if obj is renderer or not callable(draw) or getattr(draw, "timed", False):
+        for render_pass in passes:
+            draw = render_pass.draw
+            if getattr(draw, "timed", False):
                 continue
-            obj.draw = self._timed(name, draw)
-            names.append(name)
+            render_pass.draw = self._timed(render_pass.name, draw)
+            names.append(render_pass.name)
         return names
 
     def _timed(self, name: str, draw):

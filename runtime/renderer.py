@@ -13,11 +13,12 @@ from dataclasses import dataclass
 import moderngl
 import numpy as np
 
-from .contract import CameraPreset
+from .contract import CameraPreset, OceanData
 from .frame import Camera, Frame, Settings
 from .gl_raw import GL_CLIP_DISTANCE0, GL_STENCIL_BUFFER_BIT, RawGL
 from .glsl import ProgramCache
 from .mathutil import look_at, perspective
+from .passes import RenderPass
 from .passes.mirror import MirrorPass
 from .passes.ocean import OceanPass
 from .passes.pbr import PbrPass
@@ -53,10 +54,17 @@ class Renderer:
         self.programs = ProgramCache(ctx)
         self.pbr = PbrPass(ctx, self.programs, scene)
         self.sky = SkyPass(ctx, self.programs, scene)
-        has_ocean = scene.bakeset.has_step("ocean")
+        has_ocean = scene.bakeset.has_step(OceanData.STEP)
         self.ocean = OceanPass(ctx, self.programs, scene) if has_ocean else None
-        self.post = PostPass(ctx, self.programs)
-        self.mirror = MirrorPass(ctx, self.programs, scene, self)
+        # A late-bound call, so a wrapped draw_scene (timers, tests) is the one reflected.
+        self.mirror = MirrorPass(ctx, self.programs, scene, lambda f: self.draw_scene(f), self.raw)
+        self.post = PostPass(ctx, self.programs, lambda: self.target.color)
+        # The scene passes in drawing order: opaque, the sky on the far plane, the ocean
+        # blended over the sky. Then the mirror (the scene passes again, reflected), and post.
+        self.scene_passes: list[RenderPass] = [self.pbr, self.sky]
+        if self.ocean is not None:
+            self.scene_passes.append(self.ocean)
+        self.passes: list[RenderPass] = [*self.scene_passes, self.mirror, self.post]
         self.target = self._make_target(size)
 
     def _make_target(self, size: tuple[int, int]) -> Target:
@@ -76,20 +84,15 @@ class Renderer:
             self.raw.delete_renderbuffer(old.depth_stencil)
 
     def draw_scene(self, frame: Frame) -> None:
-        """Everything but post: used for the main view and again by the mirror pass."""
+        """The scene passes: for the main view and again, reflected, by the mirror pass."""
         self.ctx.enable(moderngl.DEPTH_TEST)
-        self.ctx.front_face = "cw" if frame.mirrored else "ccw"
-        self.pbr.draw(frame, skip_mirrors=frame.mirrored)  # one bounce: no mirror in the mirror
-        self.ctx.front_face = "ccw"
-        self.sky.draw(frame)
-        if self.ocean is not None and frame.settings.ocean:
-            self.ocean.draw(frame)  # blends over the sky, so it comes after it
+        for scene_pass in self.scene_passes:
+            scene_pass.draw(frame)
 
     def render(self, frame: Frame, output: moderngl.Framebuffer) -> None:
         t = self.target
-        if self.ocean is not None and frame.settings.ocean:
-            self.ocean.apply(frame.settings)  # amplitude/choppiness: re-uploads h0 on change
-            self.ocean.update(frame.time)  # once per frame; the mirror pass reuses the fields
+        for render_pass in self.passes:
+            render_pass.prepare(frame)
         t.fbo.use()
         self.raw.Enable(GL_CLIP_DISTANCE0)
         self.ctx.clear(0.0, 0.0, 0.0, 1.0, depth=1.0)
@@ -99,7 +102,14 @@ class Renderer:
         self.raw.Disable(GL_CLIP_DISTANCE0)
         self.mirror.draw(frame)
         output.use()
-        self.post.draw(frame, t.color)
+        self.post.draw(frame)
+
+    def release(self) -> None:
+        for render_pass in self.passes:
+            render_pass.release()
+        self.target.fbo.release()
+        self.target.color.release()
+        self.raw.delete_renderbuffer(self.target.depth_stencil)
 
     def frame(self, camera: Camera, time: float, settings: Settings) -> Frame:
         w, h = self.target.size

@@ -65,7 +65,7 @@ class Viewer(mglw.WindowConfig):
         self.scene = Scene(self.ctx, self.bakeset)
         self.timers = PassTimers(self.ctx)
         self.renderer = Renderer(self.ctx, self.scene, self.wnd.buffer_size)
-        self.timers.instrument(self.renderer)
+        self.timers.instrument(self.renderer.passes)
         self.preset_names = list(self.scene.cameras)
         has_ocean = self.bakeset.has_step(OceanData.STEP)
         ocean_data = self.bakeset.read(OceanData) if has_ocean else None

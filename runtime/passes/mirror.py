@@ -24,7 +24,7 @@ Output: linear HDR radiance in the target.
 from __future__ import annotations
 
 import logging
-from typing import TYPE_CHECKING
+from collections.abc import Callable
 
 import moderngl
 import numpy as np
@@ -38,13 +38,11 @@ from ..gl_raw import (
     GL_KEEP,
     GL_REPLACE,
     GL_STENCIL_TEST,
+    RawGL,
 )
 from ..glsl import ProgramCache
 from ..mathutil import gl_bytes
 from ..scene import Scene
-
-if TYPE_CHECKING:
-    from ..renderer import Renderer
 
 log = logging.getLogger(__name__)
 
@@ -137,10 +135,19 @@ def screen_rect(outline: np.ndarray, view_proj: np.ndarray, size: tuple[int, int
 
 
 class MirrorPass:
+    name = "mirror"
+
     def __init__(
-        self, ctx: moderngl.Context, programs: ProgramCache, scene: Scene, renderer: Renderer
+        self,
+        ctx: moderngl.Context,
+        programs: ProgramCache,
+        scene: Scene,
+        draw_scene: Callable[[Frame], None],
+        raw: RawGL,
     ) -> None:
-        self.ctx, self.scene, self.renderer, self.raw = ctx, scene, renderer, renderer.raw
+        """`draw_scene` draws every scene pass for a frame (the reflected one, here); `raw`
+        reaches the GL calls moderngl lacks (stencil, clip distances)."""
+        self.ctx, self.scene, self.draw_scene, self.raw = ctx, scene, draw_scene, raw
         self.mask_program = programs.program("mirror_mask.glsl", "mirror_mask.glsl")
         self.clear_program = programs.program("mirror_clear.glsl", "mirror_clear.glsl")
         self.glass_program = programs.program("mirror_glass.glsl", "mirror_glass.glsl")
@@ -173,6 +180,15 @@ class MirrorPass:
             "mask": [self._vao(self.mask_program, vbo, ibo) for vbo, ibo in buffers],
             "glass": [self._vao(self.glass_program, vbo, ibo) for vbo, ibo in buffers],
         }
+
+    def prepare(self, frame: Frame) -> None:
+        pass
+
+    def release(self) -> None:
+        for mirror in self.mirrors:
+            for vao in mirror["mask"] + mirror["glass"]:
+                vao.release()
+        self.clear_vao.release()
 
     def _vao(self, program, vbo, ibo) -> moderngl.VertexArray:
         return self.ctx.vertex_array(program, [(vbo, _POSITION_ONLY, "in_position")], ibo)
@@ -234,7 +250,7 @@ class MirrorPass:
         # 4. the reflected scene
         ctx.depth_func = "<"
         raw.Enable(GL_CLIP_DISTANCE0)
-        self.renderer.draw_scene(self.reflected_frame(frame, mirror))
+        self.draw_scene(self.reflected_frame(frame, mirror))
         raw.Disable(GL_CLIP_DISTANCE0)
 
         # 5. glass: dst * R, and the mirror's depth back

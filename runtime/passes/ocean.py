@@ -226,6 +226,13 @@ class OceanPass:
     def update(self, time: float) -> None:
         self.sim.update(time)
 
+    def prepare(self, frame: Frame) -> None:
+        """Once per frame: this frame's controls, then the fields at frame.time (the mirror's
+        reflected draws reuse them)."""
+        if frame.settings.ocean:
+            self.apply(frame.settings)  # amplitude/choppiness: re-uploads h0 on change
+            self.update(frame.time)
+
     def draw(self, frame: Frame) -> None:
         settings = frame.settings
         if not settings.ocean:

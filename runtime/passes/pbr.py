@@ -17,6 +17,8 @@ IBL_UNITS = {"u_brdf_lut": 4, "u_sky_specular": 5, "u_probe_specular0": 6, "u_pr
 
 
 class PbrPass:
+    name = "pbr"
+
     def __init__(self, ctx: moderngl.Context, programs: ProgramCache, scene: Scene) -> None:
         self.ctx, self.scene = ctx, scene
         self.program = programs.program("pbr.glsl", "pbr.glsl")
@@ -87,7 +89,18 @@ class PbrPass:
         p["u_sun_dir"] = tuple(self.scene.sun.direction)
         p["u_sun_irradiance"] = tuple(self.scene.sun.irradiance)
 
-    def draw(self, frame: Frame, skip_mirrors: bool = False) -> None:
+    def prepare(self, frame: Frame) -> None:
+        pass
+
+    def release(self) -> None:
+        for vao in self.vaos:
+            vao.release()
+        if self.shadow is not None:
+            self.shadow.release()
+
+    def draw(self, frame: Frame) -> None:
+        """A reflected frame (frame.mirrored) flips the winding and leaves mirrors out: one
+        bounce, no mirror in the mirror."""
         p = self.program
         p["u_view_proj"].write(gl_bytes(frame.camera.view_proj))
         p["u_camera_pos"] = tuple(frame.camera.position)
@@ -97,8 +110,9 @@ class PbrPass:
         p["u_ibl"] = bool(frame.settings.ibl and self.lighting is not None)
         if self.lighting is not None:
             self._bind_environment()
+        self.ctx.front_face = "cw" if frame.mirrored else "ccw"
         for prim, vao in zip(self.scene.primitives, self.vaos, strict=True):
-            if skip_mirrors and prim.is_mirror:
+            if frame.mirrored and prim.is_mirror:
                 continue
             m = prim.material
             p["u_base_color"] = tuple(m.base_color)
@@ -116,3 +130,4 @@ class PbrPass:
                 self.ctx.enable(moderngl.CULL_FACE)
             vao.render(moderngl.TRIANGLES)
         self.ctx.disable(moderngl.CULL_FACE)
+        self.ctx.front_face = "ccw"

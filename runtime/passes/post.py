@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import moderngl
 
 from ..frame import Frame
@@ -9,13 +11,24 @@ from ..glsl import ProgramCache
 
 
 class PostPass:
-    def __init__(self, ctx: moderngl.Context, programs: ProgramCache) -> None:
-        self.ctx = ctx
+    name = "post"
+
+    def __init__(
+        self, ctx: moderngl.Context, programs: ProgramCache, hdr: Callable[[], moderngl.Texture]
+    ) -> None:
+        self.ctx, self.hdr = ctx, hdr  # hdr: the current HDR colour (it changes on resize)
         self.program = programs.program("post.glsl", "post.glsl")
         self.vao = ctx.vertex_array(self.program, [])
 
-    def draw(self, frame: Frame, hdr: moderngl.Texture) -> None:
-        hdr.use(0)
+    def prepare(self, frame: Frame) -> None:
+        pass
+
+    def release(self) -> None:
+        self.vao.release()
+
+    def draw(self, frame: Frame) -> None:
+        """Into the bound framebuffer (the output)."""
+        self.hdr().use(0)
         self.program["u_hdr"] = 0
         self.program["u_exposure"] = 2.0**frame.settings.exposure
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)

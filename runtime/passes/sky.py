@@ -12,10 +12,18 @@ from ..scene import Scene
 
 
 class SkyPass:
+    name = "sky"
+
     def __init__(self, ctx: moderngl.Context, programs: ProgramCache, scene: Scene) -> None:
         self.ctx, self.scene = ctx, scene
         self.program = programs.program("sky.glsl", "sky.glsl")
         self.vao = ctx.vertex_array(self.program, [])
+
+    def prepare(self, frame: Frame) -> None:
+        pass
+
+    def release(self) -> None:
+        self.vao.release()
 
     def draw(self, frame: Frame) -> None:
         sky = self.scene.sky_cubemap

@@ -29,9 +29,10 @@ def build_blend(script: str, out: Path, *flags: str) -> Path:
 
 
 def bake(blend: Path, baked: Path, steps: Sequence[str] = MATERIAL_STEPS, **kw):
-    """pipeline.bake with STEP_NAMES set to `steps` for the call."""
+    """pipeline.bake with only `steps` (in the pipeline's order) for the call."""
+    order = tuple(s for s in pipeline.step_names() if s in steps)
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(pipeline, "STEP_NAMES", tuple(steps))
+        mp.setattr(pipeline, "step_names", lambda: order)
         return pipeline.bake(blend, baked, profile=kw.pop("profile", "preview"), **kw)
 
 

@@ -109,16 +109,23 @@ def test_results_wait_for_the_lag(gl_ctx, busy):
 
 def test_instrument_wraps_every_pass():
     class Pass:
-        def __init__(self):
-            self.calls = 0
+        def __init__(self, name):
+            self.name, self.calls = name, 0
+
+        def prepare(self, frame):
+            pass
 
         def draw(self, frame):
             self.calls += 1
             return frame
 
+        def release(self):
+            pass
+
     class Renderer:
         def __init__(self):
-            self.pbr, self.post, self.size = Pass(), Pass(), (1, 1)
+            self.pbr, self.post = Pass("pbr"), Pass("post")
+            self.passes = [self.pbr, self.post]
 
     class Recorder(PassTimers):
         """Records the scopes instead of timing them (no GL needed)."""
@@ -131,7 +138,7 @@ def test_instrument_wraps_every_pass():
             return contextlib.nullcontext()
 
     renderer, timers = Renderer(), Recorder()
-    assert timers.instrument(renderer) == ["pbr", "post"]
-    assert timers.instrument(renderer) == []  # idempotent: no double timing
+    assert timers.instrument(renderer.passes) == ["pbr", "post"]
+    assert timers.instrument(renderer.passes) == []  # idempotent: no double timing
     assert renderer.pbr.draw(7) == 7 and renderer.post.draw(8) == 8
     assert timers.seen == ["pbr", "post"] and renderer.pbr.calls == 1
