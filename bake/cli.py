@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
+import time
 from pathlib import Path
 
 from rich.console import Console
@@ -20,7 +21,7 @@ from rich.table import Table
 from .errors import BakeError
 from .pipeline import DEFAULT_PROFILE, PROFILE_NAMES, bake, step_names
 
-TOOLS = {"env": "env_main", "brdf-lut": "brdf_lut_main"}
+log = logging.getLogger("seacabin-bake")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -43,17 +44,92 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _tool(name: str, argv: list[str]) -> int:
-    from .ibl import commands
+def _progress_bar(label: str):
+    from rich.progress import Progress
 
-    return getattr(commands, TOOLS[name])(argv)
+    bar = Progress(transient=True)
+    task = bar.add_task(label, total=1.0)
+    return bar, lambda fraction: bar.update(task, completed=fraction)
+
+
+def _setup_logging() -> None:
+    if not logging.getLogger().handlers:  # the standalone tools print their one summary line
+        logging.basicConfig(level=logging.INFO, format="%(message)s")
+
+
+def env_main(argv: list[str]) -> int:
+    """seacabin-bake env: bake one panorama into an IBL set. Bad input raises BakeError."""
+    from .ibl import cubemap
+    from .ibl.ibl_set import EnvOptions, write_ibl_set
+    from .ibl.prefilter import MAX_SAMPLES
+
+    defaults = EnvOptions()
+    parser = argparse.ArgumentParser(
+        prog="seacabin-bake env",
+        description="Bake a panorama into an IBL set (bake/ibl/ibl_set.py).",
+    )
+    parser.add_argument("panorama", type=Path, help="equirectangular .hdr or .exr (2:1)")
+    parser.add_argument("--out", type=Path, required=True, help="output folder")
+    parser.add_argument("--size", type=int, default=defaults.size, help="cube face size")
+    parser.add_argument("--samples", type=int, default=defaults.samples, help="samples/texel")
+    args = parser.parse_args(argv)
+    _setup_logging()
+    from runtime.gl import create_headless_context
+
+    if args.size < 1 or args.size & (args.size - 1):
+        raise BakeError(args.panorama, f"--size {args.size} is not a power of two")
+    if not 1 <= args.samples <= MAX_SAMPLES:
+        raise BakeError(args.panorama, f"--samples {args.samples} is not in 1..{MAX_SAMPLES}")
+    t0 = time.perf_counter()
+    faces = cubemap.equirect_to_cube(cubemap.read_panorama(args.panorama), args.size)
+    ctx = create_headless_context()
+    bar, progress = _progress_bar("prefiltering")
+    try:
+        with bar:
+            info = write_ibl_set(
+                ctx, faces, args.out, EnvOptions(args.size, args.samples), progress
+            )
+    finally:
+        ctx.release()
+    seconds = time.perf_counter() - t0
+    log.info("wrote %s to %s in %.1f s", ", ".join(info["files"]), args.out, seconds)
+    return 0
+
+
+def brdf_lut_main(argv: list[str]) -> int:
+    """seacabin-bake brdf-lut: write the split-sum LUT as a KTX2 file."""
+    from runtime.gl import create_headless_context
+
+    from .ibl.brdf_lut import MAX_SAMPLES as LUT_MAX_SAMPLES
+    from .ibl.brdf_lut import compute_brdf_lut, write_brdf_lut
+    from .steps.brdf_lut import Options
+
+    defaults = Options()
+    parser = argparse.ArgumentParser(prog="seacabin-bake brdf-lut")
+    parser.add_argument("--size", type=int, default=defaults.size, help="LUT width and height")
+    parser.add_argument("--samples", type=int, default=defaults.samples, help="samples/texel")
+    parser.add_argument("--out", type=Path, required=True, help="output .ktx2 file")
+    args = parser.parse_args(argv)
+    _setup_logging()
+    if args.size < 1 or not 1 <= args.samples <= LUT_MAX_SAMPLES:
+        raise BakeError(args.out, f"--size must be >= 1 and --samples in 1..{LUT_MAX_SAMPLES}")
+    ctx = create_headless_context()
+    try:
+        write_brdf_lut(args.out, compute_brdf_lut(ctx, args.size, args.samples))
+    finally:
+        ctx.release()
+    log.info("wrote %s (%dx%d)", args.out, args.size, args.size)
+    return 0
+
+
+TOOLS = {"env": env_main, "brdf-lut": brdf_lut_main}  # subcommands: seacabin-bake env ...
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if argv and argv[0] in TOOLS:
         try:
-            return _tool(argv[0], argv[1:])
+            return TOOLS[argv[0]](argv[1:])
         except BakeError as exc:
             print(f"seacabin-bake: error: {exc}", file=sys.stderr)  # noqa: T201
             return 2

@@ -13,10 +13,8 @@ from pathlib import Path
 from bake.pipeline import bake
 from runtime.bakeset import BakedSet
 from runtime.frame import Settings
-from runtime.gl import create_headless_context
-from runtime.headless import OffscreenOutput
-from runtime.renderer import Renderer, camera_from_preset
-from runtime.scene import Scene
+from runtime.headless import open_view
+from runtime.renderer import camera_from_preset
 
 BLEND = Path(__file__).resolve().parent.parent / "assets_src" / "cabin.blend"
 SIZE = (1280, 720)
@@ -71,10 +69,8 @@ def _frame_ms(renderer, output, camera, settings) -> float:
 
 
 def _frame_rows(scene_dir: Path) -> list[dict]:
-    ctx = create_headless_context()
-    scene = Scene(ctx, BakedSet(scene_dir))
-    renderer = Renderer(ctx, scene, SIZE)
-    output = OffscreenOutput(ctx, SIZE)
+    view = open_view(BakedSet(scene_dir), SIZE)
+    scene, renderer, output = view.scene, view.renderer, view.output
     bare = Settings(ibl=False, shadows="off", mirror=False, ocean=False, fog=False)
     rows = []
     for name, preset in scene.cameras.items():

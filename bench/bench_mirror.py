@@ -19,10 +19,9 @@ from pathlib import Path
 from bake.pipeline import bake
 from runtime.bakeset import BakedSet
 from runtime.frame import Settings
-from runtime.gl import check_gl_error, create_headless_context
-from runtime.headless import OffscreenOutput
+from runtime.gl import check_gl_error
+from runtime.headless import OffscreenOutput, open_view
 from runtime.renderer import Renderer, camera_from_preset
-from runtime.scene import Scene
 
 ROOT = Path(__file__).resolve().parent.parent
 CABIN = ROOT / "assets_src" / "cabin.blend"
@@ -66,10 +65,8 @@ def _frame_ms(renderer: Renderer, output: OffscreenOutput, camera) -> tuple[floa
 
 def run() -> list[dict]:
     scene_dir = _scene_dir()
-    ctx = create_headless_context()
-    scene = Scene(ctx, BakedSet(scene_dir))
-    renderer = Renderer(ctx, scene, SIZE)
-    output = OffscreenOutput(ctx, SIZE)
+    view = open_view(BakedSet(scene_dir), SIZE)
+    ctx, scene, renderer, output = view.ctx, view.scene, view.renderer, view.output
     name = "mirror" if "mirror" in scene.cameras else next(iter(scene.cameras))
     camera = camera_from_preset(scene.cameras[name], SIZE[0] / SIZE[1])
     renderer.render(renderer.frame(camera, 0.0, Settings(mirror=True)), output.fbo)

@@ -20,7 +20,7 @@ from bake.steps import shadow
 from runtime.bakeset import BakedSet
 from runtime.frame import Camera, Settings
 from runtime.gl import create_headless_context
-from runtime.headless import OffscreenOutput
+from runtime.headless import open_view
 from runtime.mathutil import look_at, perspective
 from runtime.renderer import Renderer, camera_from_preset
 from runtime.scene import Scene
@@ -96,9 +96,8 @@ def _frame_ms(
 def _frame_rows(bakeset: BakedSet) -> list[dict]:
     ctx = create_headless_context()
     try:
-        scene = Scene(ctx, bakeset)
-        renderer = Renderer(ctx, scene, SIZE)
-        output = OffscreenOutput(ctx, SIZE)
+        view = open_view(bakeset, SIZE, ctx)
+        scene, renderer, output = view.scene, view.renderer, view.output
         view_name, camera = _camera(scene)
         rows, base = [], None
         for mode in ("off", "pcf", "pcss"):

@@ -20,11 +20,9 @@ from pathlib import Path
 
 from runtime.bakeset import BakedSet
 from runtime.frame import Settings
-from runtime.gl import create_headless_context
 from runtime.gpu_timers import PassTimers
-from runtime.headless import OffscreenOutput
-from runtime.renderer import Renderer, camera_from_preset
-from runtime.scene import Scene
+from runtime.headless import open_view
+from runtime.renderer import camera_from_preset
 
 log = logging.getLogger(__name__)
 
@@ -90,13 +88,11 @@ def _preset_rows(renderer, timers, output, name: str, preset: dict) -> list[dict
 def run() -> list[dict]:
     with tempfile.TemporaryDirectory(prefix="seacabin-bench-viewer-") as tmp:
         scene_dir = _baked_scene(Path(tmp))
-        ctx = create_headless_context()
-        scene = Scene(ctx, BakedSet(scene_dir))
-        renderer = Renderer(ctx, scene, SIZE)
+        view = open_view(BakedSet(scene_dir), SIZE)
+        ctx, scene, renderer, output = view.ctx, view.scene, view.renderer, view.output
         timers = PassTimers(ctx, history=FRAMES)
         timed = timers.instrument(renderer.passes)
         log.info("timing passes %s of %s", ", ".join(timed), scene_dir)
-        output = OffscreenOutput(ctx, SIZE)
         rows = []
         for name, preset in scene.cameras.items():
             rows += _preset_rows(renderer, timers, output, name, preset)

@@ -2,11 +2,11 @@
 
 1. Every render-visible geometry object becomes a mesh of its own with its modifiers applied
    (curves and text too), so that what is baked is exactly what is exported.
-2. Each mesh goes through bake/mesh_cleanup.py (pymeshlab) and comes back as triangles; its UVs,
+2. Each mesh goes through blender_scripts/mesh_cleanup.py (pymeshlab) and comes back as triangles; its UVs,
    corner normals and custom attributes follow each corner, so shading, the author's UVs and
    what Attribute nodes read survive the cleanup.
 3. Per material (all its users bake into one image): each mesh's triangles of it keep their
-   UVs if bake/uv_layout.py finds them in 0-1, not degenerate and not overlapping, else get a
+   UVs if blender_scripts/uv_layout.py finds them in 0-1, not degenerate and not overlapping, else get a
    fresh xatlas layout; the layouts of several meshes are then packed side by side, each moved
    and scaled as a whole. The result goes into the UV map BAKE_UV; the map the shaders read
    stays as it was.
@@ -14,19 +14,13 @@
 
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass
-from pathlib import Path
 
 import bpy
 import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # the repo: bake/ is numpy-only
-
-from job import report  # noqa: E402
-
-from bake.mesh_cleanup import clean_mesh, triangle_areas  # noqa: E402
-from bake.uv_layout import check_uvs, new_layout, pack_layouts  # noqa: E402
+from job import report
+from mesh_cleanup import clean_mesh, triangle_areas
+from uv_layout import check_uvs, new_layout, pack_layouts
 
 GEOMETRY = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
 BAKE_UV = "seacabin_bake"

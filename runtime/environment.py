@@ -42,7 +42,7 @@ def _cube(ctx, bakeset: BakedSet, rel: str) -> moderngl.TextureCube:
     try:
         return load_cubemap(ctx, path)
     except KTX2Error as exc:
-        raise BakedSetError(path, str(exc).split(": ", 1)[-1]) from None
+        raise BakedSetError(exc.path, exc.problem) from None
 
 
 def _file(bakeset: BakedSet, env: IblEnvironment, name: str) -> str:
@@ -76,7 +76,7 @@ def load_lighting(ctx: moderngl.Context, bakeset: BakedSet) -> Lighting | None:
     try:
         lut = load_lut(ctx, lut_path)
     except KTX2Error as exc:
-        raise BakedSetError(lut_path, str(exc).split(": ", 1)[-1]) from None
+        raise BakedSetError(exc.path, exc.problem) from None
     display = data.sky.display
     skybox = _cube(ctx, bakeset, display) if display else sky.specular
     horizon = data.sky.horizon_radiance

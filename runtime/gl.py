@@ -12,6 +12,16 @@ def create_headless_context(require: int = GL_VERSION) -> moderngl.Context:
     return moderngl.create_standalone_context(backend="egl", require=require)
 
 
+_SOFTWARE_RASTERIZERS = ("llvmpipe", "softpipe", "swrast", "swiftshader")
+
+
+def is_software_rasterizer(ctx: moderngl.Context) -> bool:
+    """True on CPU rasterizers (Mesa llvmpipe/softpipe/swrast, SwiftShader): there some GPU
+    features (anisotropic filtering, timer queries) cost or mean something else."""
+    renderer = str(ctx.info.get("GL_RENDERER", "")).lower()
+    return any(name in renderer for name in _SOFTWARE_RASTERIZERS)
+
+
 def check_gl_error(ctx: moderngl.Context, where: str = "") -> None:
     """Raise if the context holds a GL error, so that failures surface where they happen."""
     err = ctx.error

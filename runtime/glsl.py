@@ -2,7 +2,8 @@
 
 One resolver for every shader: `#include "file.glsl"` with a cycle guard, a stage `#define`,
 and `#line` directives so that compiler errors point at the right file and line (the
-`#line N FILE` form with a file number; the numbers are listed in the error we raise).
+`#line N FILE` form with a file number; a compile error lists what each number stands for).
+Mesa's preprocessor reports those file numbers; its compiler keeps the line but reports file 0.
 Programs are cached per context by (stage files, defines).
 """
 
@@ -47,8 +48,21 @@ def resolve(name: str, stage: str, defines: dict[str, object] | None = None) -> 
         header.append(f"#define {key} {value}")
     files: list[str] = []
     body = _expand(name, files, ())
-    legend = "// files: " + ", ".join(f"{i}={f}" for i, f in enumerate(files))
-    return "\n".join(header + [legend] + body) + "\n"
+    return "\n".join(header + [f"// {file_legend(name)}"] + body) + "\n"
+
+
+def file_legend(name: str) -> str:
+    """'files: 0=pbr.glsl, 1=brdf.glsl, ...': what the file numbers in `#line` (and so in the
+    compiler's "1:11(3): error") stand for."""
+    files: list[str] = []
+    _expand(name, files, ())
+    return "files: " + ", ".join(f"{i}={f}" for i, f in enumerate(files))
+
+
+def _compile_error(names: list[str], exc: moderngl.Error) -> RuntimeError:
+    legends = "; ".join(dict.fromkeys(f"{n} {file_legend(n)}" for n in names))
+    message = " ".join(str(exc).split())
+    return RuntimeError(f"shader {' / '.join(names)}: {message} ({legends})")
 
 
 class ProgramCache:
@@ -74,7 +88,7 @@ class ProgramCache:
                     **kwargs,
                 )
             except moderngl.Error as exc:
-                raise RuntimeError(f"shader {vertex} / {fragment}: {exc}") from None
+                raise _compile_error([n for n in (vertex, fragment) if n], exc) from None
         return self._programs[key]
 
     def compute(
@@ -85,5 +99,5 @@ class ProgramCache:
             try:
                 self._programs[key] = self.ctx.compute_shader(resolve(name, "COMPUTE", defines))
             except moderngl.Error as exc:
-                raise RuntimeError(f"shader {name}: {exc}") from None
+                raise _compile_error([name], exc) from None
         return self._programs[key]

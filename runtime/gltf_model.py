@@ -26,7 +26,12 @@ _WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
 
 
 class GltfError(Exception):
-    pass
+    """A glTF the loader cannot use: `.problem`, and `.path` once load_model names the file."""
+
+    def __init__(self, problem: str, path: Path | str | None = None) -> None:
+        self.problem = problem
+        self.path = Path(path) if path is not None else None
+        super().__init__(problem if self.path is None else f"{self.path}: {problem}")
 
 
 @dataclass
@@ -392,17 +397,16 @@ def load_model(path: Path | str) -> Model:
     try:
         gltf = pygltflib.GLTF2().load(str(path))
     except Exception as exc:  # noqa: BLE001 - pygltflib raises assorted errors on bad JSON
-        raise GltfError(
-            f"{path}: not a readable glTF ({type(exc).__name__}: {exc})"[:300]
-        ) from None
+        problem = f"not a readable glTF ({type(exc).__name__}: {exc})"[:300]
+        raise GltfError(problem, path) from None
     if not isinstance(gltf, pygltflib.GLTF2):
-        raise GltfError(f"{path}: not a readable glTF")
+        raise GltfError("not a readable glTF", path)
     try:
         return _walk(gltf, path)
     except GltfError as exc:
-        raise GltfError(f"{path}: {exc}") from None
+        raise GltfError(exc.problem, path) from None
     except (AttributeError, IndexError, KeyError, TypeError, ValueError, OverflowError) as exc:
         # pygltflib keeps whatever types the JSON had; the checks above name the common
         # faults, this names the rest instead of letting them escape as a traceback.
         problem = f"malformed glTF ({type(exc).__name__}: {exc})"[:300]
-        raise GltfError(f"{path}: {problem}") from None
+        raise GltfError(problem, path) from None

@@ -31,6 +31,7 @@ from contextlib import contextmanager
 
 import moderngl
 
+from .gl import is_software_rasterizer
 from .passes import RenderPass
 
 log = logging.getLogger(__name__)
@@ -38,13 +39,11 @@ log = logging.getLogger(__name__)
 # moderngl reads GL_QUERY_RESULT as a 32-bit uint: a saturated value (llvmpipe reports it for
 # a query whose start time it never saw) is not a measurement.
 _INVALID_NS = 0xFFFFFFFF
-_SOFTWARE_RASTERIZERS = ("llvmpipe", "softpipe", "swrast")
 
 
 def default_clock(ctx: moderngl.Context) -> str:
     """'finish' on a software rasterizer, 'query' on a GPU."""
-    renderer = str(ctx.info.get("GL_RENDERER", "")).lower()
-    return "finish" if any(name in renderer for name in _SOFTWARE_RASTERIZERS) else "query"
+    return "finish" if is_software_rasterizer(ctx) else "query"
 
 
 class NullTimers:

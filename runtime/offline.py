@@ -11,18 +11,16 @@ from rich.progress import track
 from .bakeset import BakedSet
 from .camera_path import FlyCamera, preset_path
 from .frame import Settings
-from .gl import create_headless_context
-from .headless import OffscreenOutput, render_image
-from .renderer import Renderer, camera_from_preset
-from .scene import Scene, UnknownPresetError
+from .headless import open_view, render_image
+from .renderer import camera_from_preset
+from .scene import UnknownPresetError
 
 log = logging.getLogger(__name__)
 
 
 def _setup(bakeset: BakedSet, size: tuple[int, int]):
-    ctx = create_headless_context()
-    scene = Scene(ctx, bakeset)
-    return ctx, scene, Renderer(ctx, scene, size), OffscreenOutput(ctx, size)
+    view = open_view(bakeset, size)
+    return view.ctx, view.scene, view.renderer, view.output
 
 
 def render_still(

@@ -21,10 +21,8 @@ from .bakeset import BakedSet
 from .camera_path import FlyCamera, preset_path
 from .contract import CameraPreset, MarkersData
 from .frame import Settings
-from .gl import create_headless_context
-from .headless import OffscreenOutput, render_image
+from .headless import open_view, render_image
 from .mathutil import normalize
-from .renderer import Renderer
 from .scene import Scene, UnknownPresetError, unknown_preset
 
 log = logging.getLogger(__name__)
@@ -116,10 +114,8 @@ def record(
     names = [c.name for c in bakeset.read(MarkersData).cameras]
     if path_name != ALL_PRESETS and path_name not in names:  # before any GL work
         raise unknown_preset(path_name, names)
-    ctx = create_headless_context()
-    scene = Scene(ctx, bakeset)
-    renderer = Renderer(ctx, scene, size)
-    output = OffscreenOutput(ctx, size)
+    view = open_view(bakeset, size)
+    scene, renderer, output = view.scene, view.renderer, view.output
     path, loops = camera_path(scene, path_name)
     n = frame_count(seconds, fps)
     aspect = size[0] / size[1]

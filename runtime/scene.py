@@ -18,6 +18,7 @@ from PIL import Image
 from .bakeset import BakedSet, BakedSetError
 from .contract import CameraPreset, MarkersData, SceneData, SunMarker
 from .environment import Lighting, load_lighting
+from .gl import is_software_rasterizer
 from .gltf_model import GltfError, Material, Model, TextureRef, load_model
 
 log = logging.getLogger(__name__)
@@ -54,7 +55,7 @@ def load_texture(ctx: moderngl.Context, ref: TextureRef) -> moderngl.Texture:
     tex = ctx.texture(image.size, 4, image.tobytes(), **kwargs)
     tex.build_mipmaps()
     tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
-    if "llvmpipe" not in ctx.info.get("GL_RENDERER", ""):
+    if not is_software_rasterizer(ctx):
         tex.anisotropy = 8.0  # a software rasterizer pays for it many times over
     return tex
 
@@ -82,7 +83,7 @@ class Scene:
         try:
             self.model: Model = load_model(gltf_path)
         except GltfError as exc:
-            raise BakedSetError(gltf_path, str(exc).split(": ", 1)[-1]) from None
+            raise BakedSetError(gltf_path, exc.problem) from None
         self.sun = _sun_from_marker(self.markers.sun)
         self.lamps = [lamp for lamp in self.model.lights if lamp.type != "directional"][:MAX_LAMPS]
         self.cameras: dict[str, CameraPreset] = {c.name: c for c in self.markers.cameras}

@@ -14,12 +14,12 @@ from functools import cache
 
 import moderngl
 import numpy as np
-import OpenImageIO as oiio
 from scipy.stats import qmc
 
 from .bakeset import BakedSet, BakedSetError
 from .contract import ShadowData
 from .frame import SHADOW_MODES, Settings
+from .image_read import ImageReadError, read_float_image
 from .mathutil import gl_bytes
 
 log = logging.getLogger(__name__)
@@ -57,18 +57,10 @@ def poisson_disk(count: int = MAX_TAPS, seed: int = 7) -> np.ndarray:
 
 def read_depth_exr(path) -> np.ndarray:
     """(h, w) float32 depth, row 0 at v = 0 (OpenGL order; the file stores the top row first)."""
-    image = oiio.ImageInput.open(str(path))
-    if image is None:
-        raise BakedSetError(path, f"shadow map cannot be read ({oiio.geterror()})")
     try:
-        pixels = image.read_image(format=oiio.FLOAT)
-    finally:
-        image.close()
-    if pixels is None:
-        raise BakedSetError(path, "shadow map has no pixels")
-    pixels = np.asarray(pixels, np.float32)
-    if pixels.ndim == 3:
-        pixels = pixels[..., 0]
+        pixels = read_float_image(path)[..., 0]
+    except ImageReadError as exc:
+        raise BakedSetError(exc.path, f"shadow map: {exc.problem}") from None
     return np.ascontiguousarray(pixels[::-1])
 
 

@@ -4,5 +4,5 @@
 - sh9: SH9 projection and irradiance (E/pi convention), exact irradiance cube map
 - prefilter: GGX-prefiltered specular mips on the GPU (exact sums + filtered importance sampling)
 - brdf_lut: the split-sum (A, B) LUT on the GPU
-- commands: `seacabin-bake env` / `seacabin-bake brdf-lut` and write_ibl_set()
+- ibl_set: write_ibl_set(), one environment's IBL files (bake/cli.py's `env` tool calls it)
 """

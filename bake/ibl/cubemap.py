@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from bake.errors import BakeError
+from runtime.image_read import ImageReadError, read_float_image
 
 log = logging.getLogger(__name__)
 
@@ -189,17 +190,10 @@ def mip_chain(faces: np.ndarray, levels: int | None = None) -> list[np.ndarray]:
 
 def read_panorama(path: Path | str) -> np.ndarray:
     """An equirectangular HDR/EXR as float32 (H, W, 3) linear RGB, through OpenImageIO."""
-    import OpenImageIO as oiio  # imported here: only the panorama readers need it
-
-    path = Path(path)
-    if not path.is_file():
-        raise BakeError(path, "file not found")
-    buf = oiio.ImageBuf(str(path))
-    if buf.has_error:
-        raise BakeError(path, f"cannot read image: {buf.geterror()}")
-    pixels = buf.get_pixels(oiio.FLOAT)
-    if pixels is None or pixels.size == 0:
-        raise BakeError(path, f"cannot read pixels: {buf.geterror()}")
+    try:
+        pixels = read_float_image(path)
+    except ImageReadError as exc:
+        raise BakeError(exc.path, exc.problem) from None
     h, w = pixels.shape[:2]
     if w != 2 * h:
         raise BakeError(path, f"not an equirectangular panorama: {w}x{h} is not 2:1")

@@ -2,7 +2,7 @@
 
 For the sky and for each probe: an HDR cube map with its box-filtered mip chain, the
 GGX-prefiltered specular cube (mip m = perceptual roughness m/(levels-1)), the 32^2 irradiance
-cube and the SH9 coefficients (bake.ibl.commands.write_ibl_set, the same code as the standalone
+cube and the SH9 coefficients (bake.ibl.ibl_set.write_ibl_set, the same code as the standalone
 `seacabin-bake env`). The skybox cube comes from the sky panorama that shows the sun disc; the
 IBL ones never hold it (light is counted once).
 """
@@ -15,7 +15,7 @@ from pathlib import Path
 from runtime.contract import IblData, IblEnvironment, IblProbe, IblSky, ProbesData, SkyData
 
 from ..formats.ktx2 import write_ktx2
-from ..ibl import commands, cubemap
+from ..ibl import cubemap, ibl_set
 from ..ibl.cubemap import read_panorama
 from ..pipeline import StepContext
 
@@ -26,8 +26,8 @@ READS_BLEND = False
 
 @dataclass(frozen=True)
 class Options:
-    size: int = commands.EnvOptions.size  # cube face size of the sky and probe cubes
-    samples: int = commands.EnvOptions.samples  # importance samples per sampled specular texel
+    size: int = ibl_set.EnvOptions.size  # cube face size of the sky and probe cubes
+    samples: int = ibl_set.EnvOptions.samples  # importance samples per sampled specular texel
 
 
 PROFILES = {"preview": Options(size=128, samples=256), "final": Options()}
@@ -35,8 +35,8 @@ PROFILES = {"preview": Options(size=128, samples=256), "final": Options()}
 
 def _env(gl, pano_path: Path, out_dir: Path, options: Options, progress) -> IblEnvironment:
     faces = cubemap.equirect_to_cube(read_panorama(pano_path), options.size)
-    env = commands.EnvOptions(size=options.size, samples=options.samples)
-    summary = commands.write_ibl_set(gl, faces, out_dir, env, progress)
+    env = ibl_set.EnvOptions(size=options.size, samples=options.samples)
+    summary = ibl_set.write_ibl_set(gl, faces, out_dir, env, progress)
     rel = out_dir.name
     return IblEnvironment(
         files=tuple(f"ibl/{rel}/{f}" for f in summary["files"]),
@@ -63,7 +63,7 @@ def run(ctx: StepContext, options: Options) -> IblData:
             faces = cubemap.equirect_to_cube(
                 read_panorama(sky_result.path(sky_data.display_file)), options.size
             )
-            write_ktx2(out / "sky" / "display.ktx2", commands.half_rgba([faces]))
+            write_ktx2(out / "sky" / "display.ktx2", ibl_set.half_rgba([faces]))
             display = "ibl/sky/display.ktx2"
         sky = IblSky(**vars(sky_env), horizon_radiance=sky_data.horizon_radiance, display=display)
         envs = []

@@ -200,7 +200,7 @@ def run(ctx: StepContext, options: Options) -> ShadowData:
     try:
         model = load_model(gltf)
     except GltfError as exc:
-        raise BakeError(gltf, str(exc).split(": ", 1)[-1]) from None
+        raise BakeError(gltf, exc.problem) from None
     sun = markers.get("sun")
     if not sun or not np.any(sun.get("direction", ())):
         raise BakeError(ctx.blend, "markers have no sun direction")

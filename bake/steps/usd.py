@@ -172,7 +172,7 @@ def run(ctx: StepContext, options: Options) -> UsdData:
         try:
             info = write_usd(gltf, check_dir / FILE)
         except GltfError as exc:
-            raise BakeError(gltf, str(exc)) from None
+            raise BakeError(gltf, exc.problem) from None
         problems = validate_usd(check_dir / FILE)
         if problems:
             raise BakeError(ctx.out_dir / FILE, f"USD validation failed: {problems[0]}")

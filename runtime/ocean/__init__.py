@@ -15,6 +15,8 @@ import numpy as np
 
 from ..bakeset import BakedSetError
 from ..contract import OceanData
+from ..image_read import ImageReadError
+from ..image_read import read_float_image as read_exr
 
 GRAVITY = 9.81
 
@@ -42,22 +44,6 @@ class OceanSpectrum:
         return kx, kz
 
 
-def read_exr(path: Path) -> np.ndarray:
-    """(H, W, C) float32 through OpenImageIO; raises OSError with the file named."""
-    import OpenImageIO as oiio  # imported here: only the ocean needs EXR in the runtime
-
-    image = oiio.ImageInput.open(str(path))
-    if image is None:
-        raise OSError(f"{path}: cannot open EXR ({oiio.geterror()})")
-    try:
-        data = image.read_image(oiio.FLOAT)
-    finally:
-        image.close()
-    if data is None:
-        raise OSError(f"{path}: cannot read EXR ({oiio.geterror()})")
-    return np.asarray(data, dtype=np.float32)
-
-
 def load_spectrum(path: Path, data: OceanData) -> OceanSpectrum:
     """The baked spectrum from `ocean/h0.exr` and the ocean step's manifest data.
 
@@ -67,8 +53,8 @@ def load_spectrum(path: Path, data: OceanData) -> OceanSpectrum:
     patches = tuple(c.patch_size for c in data.cascades)
     try:
         image = read_exr(path)
-    except OSError as exc:
-        raise BakedSetError(path, str(exc).split(": ", 1)[-1]) from None
+    except ImageReadError as exc:
+        raise BakedSetError(exc.path, exc.problem) from None
     if image.shape != (n * len(patches), n, 4):
         want = f"{n * len(patches)}x{n}x4"
         raise BakedSetError(path, f"h0 image is {image.shape}, the manifest says {want}")
@@ -93,9 +79,3 @@ def field_texture(ctx, n: int, layers: int, components: int = 4):
     tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
     tex.build_mipmaps()
     return tex
-
-
-def software_renderer(ctx) -> bool:
-    """True on CPU rasterisers (llvmpipe, softpipe, SwiftShader)."""
-    name = str(ctx.info.get("GL_RENDERER", "")).lower()
-    return any(s in name for s in ("llvmpipe", "softpipe", "swiftshader"))

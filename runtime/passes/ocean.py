@@ -16,9 +16,10 @@ import numpy as np
 
 from ..contract import OceanData
 from ..frame import Frame, Settings
+from ..gl import is_software_rasterizer
 from ..glsl import ProgramCache
 from ..mathutil import gl_bytes
-from ..ocean import OceanSpectrum, load_spectrum, software_renderer
+from ..ocean import OceanSpectrum, load_spectrum
 from ..ocean.fft_cpu import CpuOceanFFT
 from ..ocean.fft_gpu import GpuOceanFFT, compute_supported
 from ..ocean.tiles import OceanTiles, TileLayout
@@ -114,6 +115,8 @@ def controlled_spectrum(
 
 
 class OceanPass:
+    name = "ocean"
+
     def __init__(
         self,
         ctx: moderngl.Context,
@@ -139,7 +142,7 @@ class OceanPass:
             log.info("ocean: numpy FFT fallback (GL %d, backend %s)", ctx.version_code, backend)
             self.sim = CpuOceanFFT(ctx, self.spectrum)
         # Grazing views need anisotropic filtering of the slopes; llvmpipe's costs 1000x.
-        self.sim.slope.anisotropy = 1.0 if software_renderer(ctx) else self.look.anisotropy
+        self.sim.slope.anisotropy = 1.0 if is_software_rasterizer(ctx) else self.look.anisotropy
         texels = [p / self.spectrum.n for p in self.spectrum.patch_sizes]
         unit = max(min(texels), self.look.min_unit)
         self.layout = TileLayout.covering(data.extent, unit, self.look.tile_quads)

@@ -13,9 +13,9 @@ import json
 import numpy as np
 import pytest
 
+from bake.cli import env_main
 from bake.formats.ktx2 import read_ktx2
 from bake.ibl import cubemap
-from bake.ibl.commands import env_main
 from bake.ibl.prefilter import PrefilterOptions, SpecularPrefilter, plan_level, prefilter_specular
 from runtime.gl import create_headless_context
 from tests.bake.test_cubemap import _edge_pairs

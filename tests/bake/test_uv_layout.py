@@ -13,7 +13,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from bake.uv_layout import check_uvs, find_overlaps, new_layout, pack_layouts
+from blender_scripts.uv_layout import check_uvs, find_overlaps, new_layout, pack_layouts
 
 
 def _ccw(t: np.ndarray) -> np.ndarray:

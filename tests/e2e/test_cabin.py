@@ -16,9 +16,8 @@ import pytest
 
 from runtime.bakeset import BakedSet
 from runtime.frame import Settings
-from runtime.headless import OffscreenOutput, render_image
-from runtime.renderer import Renderer, camera_from_preset
-from runtime.scene import Scene
+from runtime.headless import open_view, render_image
+from runtime.renderer import camera_from_preset
 
 SIZE = (480, 270)
 pytestmark = pytest.mark.slow
@@ -26,8 +25,8 @@ pytestmark = pytest.mark.slow
 
 @pytest.fixture(scope="module")
 def cabin(baked_cabin, _session_ctx):
-    scene = Scene(_session_ctx, BakedSet(baked_cabin))
-    return scene, Renderer(_session_ctx, scene, SIZE), OffscreenOutput(_session_ctx, SIZE)
+    view = open_view(BakedSet(baked_cabin), SIZE, _session_ctx)
+    return view.scene, view.renderer, view.output
 
 
 def test_cabin_has_the_presets_the_scene_promises(cabin):

@@ -36,13 +36,11 @@ import pytest
 from bake.pipeline import bake
 from runtime.bakeset import BakedSet
 from runtime.frame import Camera, Settings
-from runtime.gl import check_gl_error, create_headless_context
+from runtime.gl import check_gl_error
 from runtime.gl_raw import GL_CLIP_DISTANCE0, GL_STENCIL_TEST
-from runtime.headless import OffscreenOutput, render_image
+from runtime.headless import open_view, render_image
 from runtime.mathutil import look_at, perspective
 from runtime.passes.mirror import GLASS_IOR, GLASS_T0, SILVER_F0
-from runtime.renderer import Renderer
-from runtime.scene import Scene
 
 SIZE = (320, 180)
 FIXTURE = Path(__file__).resolve().parents[1] / "fixtures" / "build_mirror_scene.py"
@@ -109,11 +107,9 @@ def baked(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="module")
 def gl(baked):
-    ctx = create_headless_context()
-    scene = Scene(ctx, BakedSet(baked))
-    renderer = Renderer(ctx, scene, SIZE)
-    yield renderer, OffscreenOutput(ctx, SIZE)
-    ctx.release()
+    view = open_view(BakedSet(baked), SIZE)
+    yield view.renderer, view.output
+    view.ctx.release()
 
 
 def _hdr(renderer) -> np.ndarray:

@@ -1,0 +1,37 @@
+"""The renderer's passes share one interface (runtime.passes.RenderPass), in drawing order, and
+the GPU timers attach to that list by the passes' names; no pass imports the renderer."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+from runtime.bakeset import BakedSet
+from runtime.frame import Settings
+from runtime.gpu_timers import PassTimers
+from runtime.headless import open_view, render_image
+from runtime.renderer import camera_from_preset
+
+PASSES = Path(__file__).resolve().parents[2] / "runtime" / "passes"
+
+
+def test_passes_in_order_and_timed_by_name(baked_test_scene, gl_ctx):
+    view = open_view(BakedSet(baked_test_scene), (64, 36), gl_ctx)
+    passes = view.renderer.passes
+    assert [p.name for p in passes] == ["pbr", "sky", "ocean", "mirror", "post"]
+    for p in passes:
+        assert all(callable(getattr(p, m)) for m in ("prepare", "draw", "release"))
+    timers = PassTimers(gl_ctx)
+    assert timers.instrument(passes) == ["pbr", "sky", "ocean", "mirror", "post"]
+    camera = next(iter(view.scene.cameras.values()))
+    render_image(view.renderer, view.output, camera_from_preset(camera, 64 / 36), Settings())
+    timers.flush()
+    assert {"pbr", "sky", "ocean", "post"} <= set(timers.results())
+    view.renderer.release()
+
+
+def test_no_pass_imports_the_renderer():
+    for path in PASSES.glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                assert node.module not in ("renderer", "runtime.renderer"), path
