@@ -2,11 +2,11 @@
 
 1. Every render-visible geometry object becomes a mesh of its own with its modifiers applied
    (curves and text too), so that what is baked is exactly what is exported.
-2. Each mesh goes through blender_scripts/mesh_cleanup.py (pymeshlab) and comes back as triangles; its UVs,
+2. Each mesh goes through mesh_cleanup.py (pymeshlab) and comes back as triangles; its UVs,
    corner normals and custom attributes follow each corner, so shading, the author's UVs and
    what Attribute nodes read survive the cleanup.
 3. Per material (all its users bake into one image): each mesh's triangles of it keep their
-   UVs if blender_scripts/uv_layout.py finds them in 0-1, not degenerate and not overlapping, else get a
+   UVs if uv_layout.py finds them in 0-1, not degenerate and not overlapping, else get a
    fresh xatlas layout; the layouts of several meshes are then packed side by side, each moved
    and scaled as a whole. The result goes into the UV map BAKE_UV; the map the shaders read
    stays as it was.
