@@ -125,6 +125,16 @@ def brdf_lut_main(argv: list[str]) -> int:
 TOOLS = {"env": env_main, "brdf-lut": brdf_lut_main}  # subcommands: seacabin-bake env ...
 
 
+def _log_handler(console: Console) -> logging.Handler:
+    """Rich on a terminal; elsewhere (a pipe, a log file, CI) plain lines that are never
+    wrapped, so a path or an error stays on one line."""
+    if console.is_terminal:
+        return RichHandler(console=console, show_time=False, show_path=False)
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("%(levelname)s %(message)s"))
+    return handler
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if argv and argv[0] in TOOLS:
@@ -138,7 +148,7 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(
         level=logging.DEBUG if args.verbose else logging.INFO,
         format="%(message)s",
-        handlers=[RichHandler(console=console, show_time=False, show_path=False)],
+        handlers=[_log_handler(console)],
     )
     columns = (
         TextColumn("{task.description:>10}"),
@@ -185,6 +195,7 @@ def main(argv: list[str] | None = None) -> int:
         f"ran {', '.join(ran) if ran else 'no step'}",
         markup=False,
         highlight=False,
+        soft_wrap=True,  # one line, however long the path: logs and scripts read it
     )
     return 0
 

@@ -45,7 +45,8 @@ def _closure(start: Path, root: Path) -> tuple[Path, ...]:
             stack.extend(_includes(path))
         else:
             stack.extend(_python_deps(path, root))
-    return tuple(sorted(p.relative_to(root) for p in seen))
+    # Paths relative to the repository; a step file outside it (a test's) stays absolute.
+    return tuple(sorted(p.relative_to(root) if p.is_relative_to(root) else p for p in seen))
 
 
 def _includes(shader: Path) -> list[Path]:
@@ -90,6 +91,8 @@ def _called_name(node: ast.Call) -> str | None:
 
 
 def _package_of(path: Path, root: Path) -> str:
+    if not path.is_relative_to(root):
+        return ""
     parts = path.relative_to(root).with_suffix("").parts
     return ".".join(parts if path.name == "__init__.py" else parts[:-1]).removesuffix(".__init__")
 

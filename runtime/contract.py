@@ -291,7 +291,7 @@ class IblEnvironment:
 
 @dataclass(frozen=True)
 class IblSky(IblEnvironment):
-    horizon_radiance: Vec3  # mean radiance at the horizon: the colour fog fades to
+    horizon_radiance: Vec3 | None = optional()  # mean radiance at the horizon (fog colour)
     display: str | None = optional()  # the skybox cube, with the sun disc
 
 

@@ -24,8 +24,9 @@ pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")
-def cabin(baked_cabin, _session_ctx):
-    view = open_view(BakedSet(baked_cabin), SIZE, _session_ctx)
+def cabin(baked_cabin, module_ctx):
+    module_ctx.__enter__()  # the bake (in-process) may have left another context current
+    view = open_view(BakedSet(baked_cabin), SIZE, module_ctx)
     return view.scene, view.renderer, view.output
 
 

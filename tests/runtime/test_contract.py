@@ -20,8 +20,9 @@ from runtime.bakeset import BakedSet, BakedSetError
 from runtime.contract import RECORD_OF_STEP, RECORDS, decode, encode
 
 # Keys that a record declares optional: absent means "the scene has none" (the ocean step's
-# Options fill sea fields; a sky baked without the disc panorama has no display cube; the
-# probes step names the sky type only when it rendered something).
+# Options fill sea fields; a sky baked without the disc panorama has no display cube, one
+# without its panorama no horizon colour; the probes step names the sky type only when it
+# rendered something).
 OPTIONAL = {
     "steps.markers.data.sea.extent",
     "steps.markers.data.sea.wind_speed",
@@ -30,6 +31,7 @@ OPTIONAL = {
     "steps.markers.data.sea.patch_size",
     "steps.probes.data.sky_type",
     "steps.ibl.data.sky.display",
+    "steps.ibl.data.sky.horizon_radiance",
 }
 
 
