@@ -6,43 +6,27 @@ with `BakedSet.read(ShadowData)`, which `decode`s and checks every field. So no 
 default is spelled on both sides, and a damaged manifest fails with one line naming the key
 path, e.g. `manifest.json: steps.shadow.data.bias: missing; run `make bake``.
 
-Adding a field or a record is one line here (plus the step that fills it). A field is required
-unless it is declared with `optional()` (absent in the JSON means None, and None is omitted).
+Adding a field is one line here (plus the step that fills it); a record, its class and its entry
+in RECORDS. A field is required unless it is declared with `optional()` (absent in the JSON
+means None, and None is omitted). The codec itself is runtime/record_codec.py.
 Vectors are glTF world coordinates (metres, +Y up); matrices are row-major, applied as M @ v.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import math
-import types
-import typing
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any, ClassVar, TypeVar, Union
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+# The codec is re-exported: readers and writers of the contract import everything from here.
+from .record_codec import FIX, BakedSetError, decode, encode, optional  # noqa: F401
 
 SCHEMA_VERSION = 1
-FIX = "run `make bake`"
 
 Vec2 = tuple[float, float]
 Vec3 = tuple[float, float, float]
 Vec4 = tuple[float, float, float, float]
 Mat4 = tuple[Vec4, Vec4, Vec4, Vec4]
 JSON = Any  # free-form JSON (reports for people, never read by the runtime)
-
-
-class BakedSetError(Exception):
-    """A baked set the runtime cannot use: `.path` (the file) and `.problem`; one line."""
-
-    def __init__(self, path: Path | str, problem: str) -> None:
-        self.path = Path(path)
-        self.problem = " ".join(str(problem).split())
-        super().__init__(f"{self.path}: {self.problem}; {FIX}")
-
-
-def optional() -> Any:
-    """A field that may be absent from the JSON (then None); None is not written."""
-    return field(default=None, metadata={"optional": True})
 
 
 # --- markers (bake/steps/markers.py, from blender_scripts/markers.py) -------------------------
@@ -334,100 +318,3 @@ RECORDS: tuple[type, ...] = (
     BrdfLutData,
 )
 RECORD_OF_STEP: dict[str, type] = {r.STEP: r for r in RECORDS}
-
-# --- encoding and decoding ------------------------------------------------------------------
-
-R = TypeVar("R")
-
-
-def encode(record: Any) -> Any:
-    """A record as JSON-ready data (tuples as lists; optional fields left out when None)."""
-    if dataclasses.is_dataclass(record) and not isinstance(record, type):
-        out = {}
-        for f in dataclasses.fields(record):
-            value = getattr(record, f.name)
-            if value is None and f.metadata.get("optional"):
-                continue
-            out[f.name] = encode(value)
-        return out
-    if isinstance(record, (list, tuple)):
-        return [encode(v) for v in record]
-    if isinstance(record, dict):
-        return {str(k): encode(v) for k, v in record.items()}
-    return record
-
-
-def decode(cls: type[R], data: Any, where: Path | str, key: str) -> R:
-    """`data` (parsed JSON) as a `cls` record; BakedSetError(where, "<key path>: <problem>")."""
-    return _decode(cls, data, Path(where), key)
-
-
-def _hints(cls: type) -> dict[str, Any]:
-    return typing.get_type_hints(cls)
-
-
-def _fail(where: Path, key: str, problem: str) -> BakedSetError:
-    return BakedSetError(where, f"{key}: {problem}")
-
-
-def _describe(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 40 else text[:37] + "..."
-
-
-def _decode(tp: Any, value: Any, where: Path, key: str) -> Any:
-    origin = typing.get_origin(tp)
-    if tp is Any:
-        return value
-    if origin in (Union, types.UnionType):
-        args = typing.get_args(tp)
-        if value is None and type(None) in args:
-            return None
-        (inner,) = [a for a in args if a is not type(None)]
-        return _decode(inner, value, where, key)
-    if dataclasses.is_dataclass(tp):
-        if not isinstance(value, dict):
-            raise _fail(where, key, f"expected an object, got {_describe(value)}")
-        hints = _hints(tp)
-        kwargs = {}
-        for f in dataclasses.fields(tp):
-            if f.name not in value:
-                if f.metadata.get("optional"):
-                    continue
-                raise _fail(where, f"{key}.{f.name}", "missing")
-            kwargs[f.name] = _decode(hints[f.name], value[f.name], where, f"{key}.{f.name}")
-        return tp(**kwargs)
-    if origin is tuple:
-        args = typing.get_args(tp)
-        if not isinstance(value, list):
-            raise _fail(where, key, f"expected a list, got {_describe(value)}")
-        if len(args) == 2 and args[1] is Ellipsis:
-            args = (args[0],) * len(value)
-        elif len(value) != len(args):
-            raise _fail(where, key, f"expected {len(args)} values, got {len(value)}")
-        items = enumerate(zip(args, value, strict=True))
-        return tuple(_decode(a, v, where, f"{key}[{i}]") for i, (a, v) in items)
-    if origin is dict:
-        _, value_type = typing.get_args(tp)
-        if not isinstance(value, dict):
-            raise _fail(where, key, f"expected an object, got {_describe(value)}")
-        return {k: _decode(value_type, v, where, f"{key}.{k}") for k, v in value.items()}
-    if tp is bool:
-        if not isinstance(value, bool):
-            raise _fail(where, key, f"expected true or false, got {_describe(value)}")
-        return value
-    if tp is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise _fail(where, key, f"expected an integer, got {_describe(value)}")
-        return value
-    if tp is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise _fail(where, key, f"expected a number, got {_describe(value)}")
-        if not math.isfinite(value):
-            raise _fail(where, key, f"expected a finite number, got {_describe(value)}")
-        return float(value)
-    if tp is str:
-        if not isinstance(value, str):
-            raise _fail(where, key, f"expected a string, got {_describe(value)}")
-        return value
-    raise TypeError(f"runtime/contract.py: no decoder for {tp!r} ({key})")
