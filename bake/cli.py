@@ -18,8 +18,9 @@ from rich.logging import RichHandler
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
+from . import pipeline
 from .errors import BakeError
-from .pipeline import DEFAULT_PROFILE, PROFILE_NAMES, bake, step_names
+from .pipeline import DEFAULT_PROFILE, PROFILE_NAMES, bake
 
 log = logging.getLogger("seacabin-bake")
 
@@ -38,7 +39,9 @@ def _parser() -> argparse.ArgumentParser:
         default=DEFAULT_PROFILE,
         help="quality of every step (default: %(default)s)",
     )
-    p.add_argument("--only", choices=step_names(), help="run only this step (and missing inputs)")
+    p.add_argument(
+        "--only", choices=pipeline.step_names(), help="run only this step (and missing inputs)"
+    )
     p.add_argument("--force", action="store_true", help="rerun steps even when cached")
     p.add_argument("-v", "--verbose", action="store_true")
     return p
@@ -50,6 +53,11 @@ def _progress_bar(label: str):
     bar = Progress(transient=True)
     task = bar.add_task(label, total=1.0)
     return bar, lambda fraction: bar.update(task, completed=fraction)
+
+
+# float32 RGBA faces of 2048 px are 400 MB while prefiltering; larger would not fit the memory a
+# bake may use, and the viewer reads faces up to 8192 px only.
+MAX_ENV_SIZE = 2048
 
 
 def _setup_logging() -> None:
@@ -76,8 +84,10 @@ def env_main(argv: list[str]) -> int:
     _setup_logging()
     from runtime.gl import create_headless_context
 
-    if args.size < 1 or args.size & (args.size - 1):
-        raise BakeError(args.panorama, f"--size {args.size} is not a power of two")
+    if args.size < 1 or args.size & (args.size - 1) or args.size > MAX_ENV_SIZE:
+        raise BakeError(
+            args.panorama, f"--size {args.size} is not a power of two in 1..{MAX_ENV_SIZE}"
+        )
     if not 1 <= args.samples <= MAX_SAMPLES:
         raise BakeError(args.panorama, f"--samples {args.samples} is not in 1..{MAX_SAMPLES}")
     t0 = time.perf_counter()
@@ -180,8 +190,18 @@ def main(argv: list[str] | None = None) -> int:
             )
         except BakeError as exc:
             progress.stop()
-            print(f"seacabin-bake: error: {exc}", file=sys.stderr)  # noqa: T201 - one line, unwrapped
+            for line in str(exc).splitlines():  # one line per problem, unwrapped
+                print(f"seacabin-bake: error: {line}", file=sys.stderr)  # noqa: T201
             return 2
+        except OSError as exc:  # a full disk, a folder that vanished: the file and the reason
+            progress.stop()
+            where = exc.filename or args.out
+            print(f"seacabin-bake: error: {where}: {exc.strerror or exc}", file=sys.stderr)  # noqa: T201
+            return 2
+        except KeyboardInterrupt:  # the step's and the publish's partial work is already gone
+            progress.stop()
+            print("seacabin-bake: interrupted; the last published set is intact", file=sys.stderr)  # noqa: T201
+            return 130
     table = Table(title=f"bake {args.blend.name} ({args.profile})")
     for column in ("step", "status", "seconds", "files"):
         table.add_column(column)

@@ -205,6 +205,15 @@ class OceanData:
     unresolved_slope_variance: float
 
 
+@dataclass(frozen=True)
+class NoOceanData:
+    """The ocean step's data for a scene without a sea marker: no spectrum, no ocean drawn."""
+
+    STEP: ClassVar[str] = "ocean"
+    file: None
+    reason: str
+
+
 # --- environment ----------------------------------------------------------------------------
 
 
@@ -233,12 +242,13 @@ class SkyData:
     sky_type: str
     sky_source: str
     sky_strength: float
+    sky_disc_irradiance: Vec3 | None  # RGB W/m^2 of the sky's own disc at strength 1, if measured
     altitude: float
     sun_elevation_deg: float
     sun_azimuth_deg: float
     sun_disc_in_ibl: bool
     position: Vec3
-    sea: SeaPlane
+    sea: SeaPlane | None  # None: the scene has no sea marker
     horizon_radiance: Vec3
 
 
@@ -318,3 +328,13 @@ RECORDS: tuple[type, ...] = (
     BrdfLutData,
 )
 RECORD_OF_STEP: dict[str, type] = {r.STEP: r for r in RECORDS}
+# A step that had nothing to bake records {"file": null, "reason": ...} instead of its data.
+EMPTY_RECORD_OF_STEP: dict[str, type] = {NoOceanData.STEP: NoOceanData}
+
+
+def record_for(step: str, data: Any) -> type:
+    """The record that `data` of `step` is: its empty one when it says "file": null."""
+    empty = EMPTY_RECORD_OF_STEP.get(step)
+    if empty is not None and isinstance(data, dict) and "file" in data and data["file"] is None:
+        return empty
+    return RECORD_OF_STEP[step]

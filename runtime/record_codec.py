@@ -76,6 +76,10 @@ def _decode(tp: Any, value: Any, where: Path, key: str) -> Any:
     origin = typing.get_origin(tp)
     if tp is Any:
         return value
+    if tp is type(None):
+        if value is not None:
+            raise _fail(where, key, f"expected null, got {_describe(value)}")
+        return None
     if origin in (Union, types.UnionType):
         args = typing.get_args(tp)
         if value is None and type(None) in args:

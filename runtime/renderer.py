@@ -54,7 +54,7 @@ class Renderer:
         self.programs = ProgramCache(ctx)
         self.pbr = PbrPass(ctx, self.programs, scene)
         self.sky = SkyPass(ctx, self.programs, scene)
-        has_ocean = scene.bakeset.has_step(OceanData.STEP)
+        has_ocean = scene.bakeset.has_data(OceanData)  # no sea marker: no ocean
         self.ocean = OceanPass(ctx, self.programs, scene) if has_ocean else None
         # A late-bound call, so a wrapped draw_scene (timers, tests) is the one reflected.
         self.mirror = MirrorPass(ctx, self.programs, scene, lambda f: self.draw_scene(f), self.raw)

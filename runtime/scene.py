@@ -13,13 +13,13 @@ from pathlib import Path
 
 import moderngl
 import numpy as np
-from PIL import Image
 
 from .bakeset import BakedSet, BakedSetError
 from .contract import CameraPreset, MarkersData, SceneData, SunMarker
 from .environment import Lighting, load_lighting
 from .gl import is_software_rasterizer
 from .gltf_model import GltfError, Material, Model, TextureRef, load_model
+from .image_files import read_rgba8
 
 log = logging.getLogger(__name__)
 
@@ -47,10 +47,7 @@ class GpuPrimitive:
 def load_texture(ctx: moderngl.Context, ref: TextureRef) -> moderngl.Texture:
     """A glTF image as a mipmapped texture. glTF puts uv (0, 0) at the image's top-left and GL
     samples t = 0 at the first row uploaded, so rows go up top row first, unflipped."""
-    try:
-        image = Image.open(ref.image).convert("RGBA")
-    except (OSError, ValueError) as exc:
-        raise BakedSetError(ref.image, f"texture cannot be read ({exc})") from None
+    image = read_rgba8(ref.image)
     kwargs = {"internal_format": GL_SRGB8_ALPHA8} if ref.srgb else {}
     tex = ctx.texture(image.size, 4, image.tobytes(), **kwargs)
     tex.build_mipmaps()
@@ -69,9 +66,15 @@ def unknown_preset(name: str, names) -> UnknownPresetError:
 
 
 def _sun_from_marker(sun: SunMarker) -> Sun:
+    """The decoder checked that the numbers are finite; a zero direction is left to catch."""
     direction = np.asarray(sun.direction, dtype=np.float64)
     irradiance = np.asarray(sun.color, dtype=np.float64) * sun.strength
-    return Sun(direction / np.linalg.norm(direction), irradiance, sun.angle)
+    length = float(np.linalg.norm(direction))
+    if not (np.isfinite(length) and length > 1e-6):
+        raise ValueError(f"sun direction {list(sun.direction)!r} is zero or not finite")
+    if not np.isfinite(irradiance).all():
+        raise ValueError("sun colour times strength is not 3 finite numbers")
+    return Sun(direction / length, irradiance, sun.angle)
 
 
 class Scene:
@@ -81,10 +84,13 @@ class Scene:
         self.markers = bakeset.read(MarkersData)
         gltf_path = bakeset.path(bakeset.read(SceneData).gltf)
         try:
-            self.model: Model = load_model(gltf_path)
+            self.model: Model = load_model(gltf_path, confine=bakeset.listed)
         except GltfError as exc:
             raise BakedSetError(gltf_path, exc.problem) from None
-        self.sun = _sun_from_marker(self.markers.sun)
+        try:
+            self.sun = _sun_from_marker(self.markers.sun)
+        except ValueError as exc:
+            raise BakedSetError(bakeset.root / "manifest.json", f"markers step: {exc}") from None
         self.lamps = [lamp for lamp in self.model.lights if lamp.type != "directional"][:MAX_LAMPS]
         self.cameras: dict[str, CameraPreset] = {c.name: c for c in self.markers.cameras}
         self.mirrors = self.markers.mirrors

@@ -11,15 +11,16 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass
 from functools import cache
+from pathlib import Path
 
 import moderngl
 import numpy as np
 from scipy.stats import qmc
 
-from .bakeset import BakedSet, BakedSetError
+from .bakeset import BakedSet
 from .contract import ShadowData
 from .frame import SHADOW_MODES, Settings
-from .image_read import ImageReadError, read_float_image
+from .image_files import read_exr
 from .mathutil import gl_bytes
 
 log = logging.getLogger(__name__)
@@ -55,13 +56,12 @@ def poisson_disk(count: int = MAX_TAPS, seed: int = 7) -> np.ndarray:
     return (chosen / np.max(np.linalg.norm(chosen, axis=1))).astype(np.float32)
 
 
-def read_depth_exr(path) -> np.ndarray:
-    """(h, w) float32 depth, row 0 at v = 0 (OpenGL order; the file stores the top row first)."""
-    try:
-        pixels = read_float_image(path)[..., 0]
-    except ImageReadError as exc:
-        raise BakedSetError(exc.path, f"shadow map: {exc.problem}") from None
-    return np.ascontiguousarray(pixels[::-1])
+def read_depth_exr(path, size: tuple[int, int] | None = None) -> np.ndarray:
+    """(h, w) float32 depth, row 0 at v = 0 (OpenGL order; the file stores the top row first).
+
+    `size` (width, height) from the manifest is checked against the header before decoding."""
+    pixels = read_exr(Path(path), "shadow map", size)
+    return np.ascontiguousarray(pixels[::-1, :, 0])
 
 
 @dataclass
@@ -107,12 +107,9 @@ def load_shadow_map(ctx: moderngl.Context, bakeset: BakedSet) -> ShadowMap | Non
     if not bakeset.has_step(ShadowData.STEP):
         log.info("baked set %s has no shadow step: sun shadows off", bakeset.name)
         return None
-    data = bakeset.read(ShadowData)
+    data = bakeset.read(ShadowData)  # size: two integers, checked when the set was opened
     path = bakeset.path(data.map)
-    depth = read_depth_exr(path)
-    if depth.shape[::-1] != data.size:
-        found = f"{depth.shape[1]}x{depth.shape[0]}"
-        raise BakedSetError(path, f"shadow map is {found}, manifest says {list(data.size)}")
+    depth = read_depth_exr(path, data.size)
     return ShadowMap.from_data(ctx, data, depth)
 
 

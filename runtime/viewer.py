@@ -67,7 +67,7 @@ class Viewer(mglw.WindowConfig):
         self.renderer = Renderer(self.ctx, self.scene, self.wnd.buffer_size)
         self.timers.instrument(self.renderer.passes)
         self.preset_names = list(self.scene.cameras)
-        has_ocean = self.bakeset.has_step(OceanData.STEP)
+        has_ocean = self.bakeset.has_data(OceanData)
         ocean_data = self.bakeset.read(OceanData) if has_ocean else None
         baked_ocean = OceanControls.from_bake(ocean_data)  # shown; sliders edit self.settings
         self.panel = Panel.for_window(self.wnd, self.settings, baked_ocean, self.preset_names)

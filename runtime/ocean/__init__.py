@@ -13,10 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import image_files
 from ..bakeset import BakedSetError
 from ..contract import OceanData
-from ..image_read import ImageReadError
-from ..image_read import read_float_image as read_exr
 
 GRAVITY = 9.81
 
@@ -44,6 +43,11 @@ class OceanSpectrum:
         return kx, kz
 
 
+def read_exr(path: Path) -> np.ndarray:
+    """(H, W, C) float32, header checked first (runtime/image_files.py); BakedSetError names it."""
+    return image_files.read_exr(Path(path), "EXR")
+
+
 def load_spectrum(path: Path, data: OceanData) -> OceanSpectrum:
     """The baked spectrum from `ocean/h0.exr` and the ocean step's manifest data.
 
@@ -51,10 +55,9 @@ def load_spectrum(path: Path, data: OceanData) -> OceanSpectrum:
     """
     n = data.n
     patches = tuple(c.patch_size for c in data.cascades)
-    try:
-        image = read_exr(path)
-    except ImageReadError as exc:
-        raise BakedSetError(exc.path, exc.problem) from None
+    if not all(p > 0 for p in patches) or not 1 <= n <= 4096:
+        raise BakedSetError(path, f"the ocean step's n {n} or patch sizes {patches} are not usable")
+    image = image_files.read_exr(Path(path), "h0 image", size=(n, n * len(patches)), channels=4)
     if image.shape != (n * len(patches), n, 4):
         want = f"{n * len(patches)}x{n}x4"
         raise BakedSetError(path, f"h0 image is {image.shape}, the manifest says {want}")
