@@ -21,6 +21,7 @@ import pytest
 from bake.pipeline import StepContext, StepResult
 from bake.steps import markers as markers_step
 from bake.steps import sky as sky_step
+from runtime.contract import encode
 from tests.bake.scenes import build_blend
 
 pytestmark = pytest.mark.slow
@@ -45,11 +46,11 @@ def skies(tmp_path_factory):
             "--sun-elevation",
             str(elevation),
         )
-        data = markers_step.run(StepContext(blend, "room", d / "m", {}), None)
+        data = encode(markers_step.run(StepContext(blend, "room", d / "m", {}), None))
         deps = {"markers": StepResult("markers", "-", d / "m", {}, data, {})}
         opt = replace(sky_step.PROFILES["preview"], width=32, samples=2, display=False)
         (d / "sky").mkdir()
-        out[elevation] = sky_step.run(StepContext(blend, "room", d / "sky", deps), opt)
+        out[elevation] = encode(sky_step.run(StepContext(blend, "room", d / "sky", deps), opt))
     return out
 
 
