@@ -3,6 +3,7 @@
 seacabin-bake SCENE.blend [--out baked] [--profile preview|final] [--only STEP] [--force]
 seacabin-bake env PANORAMA.(hdr|exr) --out DIR [--size N] [--samples N]
 seacabin-bake brdf-lut --size N --out FILE.ktx2
+seacabin-bake fidelity BAKED_SCENE [--blend SCENE.blend] [--out out/fidelity] [--size WxH]
 """
 
 from __future__ import annotations
@@ -132,7 +133,15 @@ def brdf_lut_main(argv: list[str]) -> int:
     return 0
 
 
-TOOLS = {"env": env_main, "brdf-lut": brdf_lut_main}  # subcommands: seacabin-bake env ...
+def fidelity_main(argv: list[str]) -> int:
+    """seacabin-bake fidelity: the runtime against Cycles (bake/fidelity.py)."""
+    from . import fidelity
+
+    return fidelity.main(argv)
+
+
+# subcommands: seacabin-bake env ...
+TOOLS = {"env": env_main, "brdf-lut": brdf_lut_main, "fidelity": fidelity_main}
 
 
 def _log_handler(console: Console) -> logging.Handler:

@@ -107,6 +107,8 @@ class MaterialFiles:
     base_color: str
     normal: str
     arm: str  # R = occlusion, G = roughness, B = metallic
+    emissive: str | None  # sRGB emission over its brightest texel; None: emits nothing
+    emissive_strength: float  # KHR_materials_emissive_strength
 
 
 @dataclass(frozen=True)
@@ -142,6 +144,20 @@ class ShadowBias:
 
 
 @dataclass(frozen=True)
+class LampShadow:
+    """A static lamp's baked distance cube (bake/lamp_cubes.py), read by runtime/lamp_shadows.py."""
+
+    name: str
+    type: str
+    map: str
+    size: int  # face size
+    position: Vec3
+    radius: float  # m: the lamp's sphere; surfaces inside it do not cast
+    faces: str
+    encoding: str
+
+
+@dataclass(frozen=True)
 class ShadowData:
     STEP: ClassVar[str] = "shadow"
     MAP: ClassVar[str] = "shadow/sun_depth.exr"
@@ -164,6 +180,7 @@ class ShadowData:
     receiver_box: Box
     bias: ShadowBias
     pcf_radius: float  # texels
+    lamps: tuple[LampShadow, ...]
 
 
 # --- ocean ----------------------------------------------------------------------------------

@@ -8,12 +8,17 @@ import numpy as np
 from ..environment import MAX_PROBES, Lighting
 from ..frame import Frame
 from ..glsl import ProgramCache
+from ..lamp_shadows import bind_lamp_shadows, load_lamp_shadows
 from ..mathutil import gl_bytes
 from ..scene import MAX_LAMPS, Scene
 from ..shadow_map import bind_sun_shadow, load_shadow_map
 
 TEXTURE_UNITS = ("base_color_tex", "metal_rough_tex", "normal_tex", "occlusion_tex")
 IBL_UNITS = {"u_brdf_lut": 4, "u_sky_specular": 5, "u_probe_specular0": 6, "u_probe_specular1": 7}
+EMISSIVE_UNIT = 9  # above the shadow map's unit (runtime/shadow_map.py)
+# Probe influence fades over this distance outside its box: more than a wall's thickness and
+# the cabin's 0.14 m between the room and terrace boxes, less than a room.
+PROBE_MARGIN = 0.3
 
 
 class PbrPass:
@@ -26,6 +31,7 @@ class PbrPass:
             self.program[name] = unit
         for name, unit in IBL_UNITS.items():  # set even without IBL: samplers must not share units
             self.program[name] = unit
+        self.program["emissive_tex"] = EMISSIVE_UNIT
         layout = "3f 3f 4f 2f"
         attrs = ("in_position", "in_normal", "in_tangent", "in_uv")
         self.vaos = [
@@ -34,6 +40,7 @@ class PbrPass:
         ]
         self._set_lights()
         self.shadow = load_shadow_map(ctx, scene.bakeset)  # None: no shadow step, shadows off
+        self.lamp_shadows = load_lamp_shadows(ctx, scene.bakeset, scene.lamps)
         self.lighting: Lighting | None = scene.lighting  # None: no ibl step, constant ambient
         if self.lighting is not None:
             self._set_environment(self.lighting)
@@ -44,6 +51,7 @@ class PbrPass:
         p["u_sky_levels"] = float(lighting.sky.levels)
         probes = lighting.probes[:MAX_PROBES]
         p["u_probe_count"] = len(probes)
+        p["u_probe_margin"] = PROBE_MARGIN
         sh = np.zeros((9 * MAX_PROBES, 3), "f4")
         levels = np.ones(MAX_PROBES, "f4")
         vec = {k: np.zeros((MAX_PROBES, 3), "f4") for k in ("pos", "min", "max")}
@@ -107,6 +115,7 @@ class PbrPass:
         p["u_clip_plane"] = tuple(frame.clip_plane)
         p["u_ambient"] = (frame.settings.ambient,) * 3
         bind_sun_shadow(p, self.shadow, frame.settings)
+        bind_lamp_shadows(p, self.lamp_shadows, frame.settings.lamp_shadows)
         p["u_ibl"] = bool(frame.settings.ibl and self.lighting is not None)
         if self.lighting is not None:
             self._bind_environment()
@@ -124,6 +133,7 @@ class PbrPass:
             p["u_has_tangents"] = m.normal_texture is not None
             for unit, name in enumerate(TEXTURE_UNITS):
                 prim.textures[name].use(unit)
+            prim.textures["emissive_tex"].use(EMISSIVE_UNIT)
             if m.double_sided:
                 self.ctx.disable(moderngl.CULL_FACE)
             else:

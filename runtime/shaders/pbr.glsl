@@ -2,6 +2,7 @@
 // and an ambient term. Output: linear scene-referred radiance (tone mapping is the post pass).
 #include "brdf.glsl"
 #include "shadow.glsl"
+#include "lamp_shadow.glsl"
 #include "ibl.glsl"
 
 #ifdef VERTEX_SHADER
@@ -50,7 +51,7 @@ uniform float u_metallic;
 uniform float u_roughness;
 uniform float u_normal_scale;
 uniform float u_occlusion_strength;
-uniform vec3 u_emissive;
+uniform vec3 u_emissive;         // glTF emissiveFactor times KHR_materials_emissive_strength
 uniform bool u_has_tangents;
 uniform vec3 u_ambient;          // constant ambient radiance (used when IBL is off)
 
@@ -69,11 +70,13 @@ uniform float u_probe_levels[MAX_PROBES];
 uniform vec3 u_probe_pos[MAX_PROBES];
 uniform vec3 u_probe_min[MAX_PROBES];
 uniform vec3 u_probe_max[MAX_PROBES];
+uniform float u_probe_margin;        // metres over which a probe's influence fades outside its box
 
 uniform sampler2D base_color_tex;
 uniform sampler2D metal_rough_tex;   // glTF: G = roughness, B = metallic
 uniform sampler2D normal_tex;
 uniform sampler2D occlusion_tex;     // glTF: R = occlusion (the same ARM image)
+uniform sampler2D emissive_tex;      // sRGB, decoded on upload; white when absent
 
 layout(location = 0) out vec4 out_color;
 
@@ -100,28 +103,44 @@ float spot_factor(int i, vec3 L) {
     return ramp * ramp;
 }
 
-bool inside(vec3 p, int i) {
-    return all(greaterThanEqual(p, u_probe_min[i])) && all(lessThanEqual(p, u_probe_max[i]));
+// Influence of probe i at p: 1 inside its box, falling smoothly to 0 at u_probe_margin metres
+// outside it, so a wall on the box boundary never flips between probe and sky, and the gap
+// between two adjacent boxes (the room and the terrace) is covered by both.
+float probe_influence(vec3 p, int i) {
+    vec3 outside = max(max(u_probe_min[i] - p, p - u_probe_max[i]), vec3(0.0));
+    return 1.0 - smoothstep(0.0, u_probe_margin, length(outside));
 }
 
-// Split-sum IBL from the first probe whose influence box holds the point (box-projected
-// lookup), else from the sky.
+vec3 probe_light(int i, vec3 N, vec3 V, vec3 base, float metallic, float roughness, float ao,
+                 vec3 R) {
+    vec3 sh[9];
+    for (int k = 0; k < 9; ++k) sh[k] = u_probe_sh[9 * i + k];
+    vec3 dir = ibl_box_project(v_world, R, u_probe_pos[i], u_probe_min[i], u_probe_max[i]);
+    if (i == 0)
+        return ibl_shade(N, V, base, metallic, roughness, ao, sh, u_probe_specular0,
+                         u_probe_levels[0], u_brdf_lut, dir);
+    return ibl_shade(N, V, base, metallic, roughness, ao, sh, u_probe_specular1,
+                     u_probe_levels[1], u_brdf_lut, dir);
+}
+
+// Split-sum IBL from the probes in order of precedence, each taking its influence of what the
+// ones before it left (the first probe whose box holds the point takes all of it), and the sky
+// for the rest.
 vec3 image_based_light(vec3 N, vec3 V, vec3 base, float metallic, float roughness, float ao) {
     vec3 R = ibl_dominant_direction(N, reflect(-V, N), roughness);
-    vec3 sh[9];
+    vec3 light = vec3(0.0);
+    float left = 1.0;
     for (int i = 0; i < u_probe_count; ++i) {
-        if (!inside(v_world, i)) continue;
-        for (int k = 0; k < 9; ++k) sh[k] = u_probe_sh[9 * i + k];
-        vec3 dir = ibl_box_project(v_world, R, u_probe_pos[i], u_probe_min[i], u_probe_max[i]);
-        if (i == 0)
-            return ibl_shade(N, V, base, metallic, roughness, ao, sh, u_probe_specular0,
-                             u_probe_levels[0], u_brdf_lut, dir);
-        return ibl_shade(N, V, base, metallic, roughness, ao, sh, u_probe_specular1,
-                         u_probe_levels[1], u_brdf_lut, dir);
+        float w = left * probe_influence(v_world, i);
+        if (w <= 0.0) continue;
+        light += w * probe_light(i, N, V, base, metallic, roughness, ao, R);
+        left -= w;
     }
+    if (left <= 0.0) return light;
+    vec3 sh[9];
     for (int k = 0; k < 9; ++k) sh[k] = u_sky_sh[k];
-    return ibl_shade(N, V, base, metallic, roughness, ao, sh, u_sky_specular, u_sky_levels,
-                     u_brdf_lut, R);
+    return light + left * ibl_shade(N, V, base, metallic, roughness, ao, sh, u_sky_specular,
+                                    u_sky_levels, u_brdf_lut, R);
 }
 
 void main() {
@@ -145,6 +164,8 @@ void main() {
         float dist2 = max(dot(d, d), 1e-4);
         vec3 L = d * inversesqrt(dist2);
         vec3 E = u_lamp_intensity[i] * spot_factor(i, L) / dist2;  // inverse-square law
+        if (max(E.r, max(E.g, E.b)) <= 0.0 || dot(N, L) <= 0.0) continue;
+        E *= lamp_visibility(i, u_lamp_pos[i], v_world, Ng);  // diffuse and specular alike
         color += brdf_direct(N, V, L, base.rgb, metallic, roughness, E);
     }
     if (u_ibl) {
@@ -153,7 +174,7 @@ void main() {
         vec3 c_diff = mix(base.rgb, vec3(0.0), metallic);
         color += u_ambient * c_diff * ao;
     }
-    color += u_emissive;
+    color += u_emissive * texture(emissive_tex, v_uv).rgb;  // radiance, W/(m^2 sr)
     out_color = vec4(color, 1.0);
 }
 #endif
