@@ -10,7 +10,8 @@ BIN := $(VENV)/bin
 SCENES := $(wildcard assets_src/*.blend)
 # preview: about a minute on 2 cores; final (1024² textures, 512² cubes, 4096² shadow map,
 # 128-sample probes) takes tens of minutes there. `make bake PROFILE=final` for the full quality.
-PROFILE ?= preview
+# Empty: seacabin-bake's own default profile (preview; see `seacabin-bake --help`).
+PROFILE ?=
 SIZE ?= 1280x720
 CAMERA ?= interior
 FIDELITY_SIZE ?= 480x270
@@ -39,7 +40,7 @@ scene: setup ## rebuild assets_src/cabin.blend and gallery.blend from blender_sc
 	$(BIN)/python blender_scripts/build_gallery.py assets_src/gallery.blend
 
 bake: setup ## bake every assets_src/*.blend into baked/<scene>/ (PROFILE=final|preview)
-	@for blend in $(SCENES); do $(BIN)/seacabin-bake $$blend --profile $(PROFILE); done
+	@for blend in $(SCENES); do $(BIN)/seacabin-bake $$blend $(if $(PROFILE),--profile $(PROFILE)); done
 
 run: bake ## bake if needed, then open the viewer (no display: writes a flythrough)
 	$(BIN)/seacabin-view --baked baked/cabin

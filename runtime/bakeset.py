@@ -1,7 +1,8 @@
 """The runtime's one input: baked/<scene>/manifest.json and the files it names.
 
-Everything is checked before anything is uploaded: the schema version, that every file the
-manifest names exists and has the recorded sha256. Any failure is a BakedSetError whose message
+Everything is checked before anything is uploaded: the schema version, every step's data
+against its record in runtime/contract.py, that every file the manifest names exists and has
+the recorded sha256. Any failure is a BakedSetError whose message
 is one line naming the file and ending with what to do.
 """
 
@@ -13,16 +14,14 @@ import json
 import os
 import stat
 from pathlib import Path
+from typing import TypeVar
 
-SCHEMA_VERSION = 1  # must match bake.pipeline.SCHEMA_VERSION (the runtime never imports bake)
-FIX = "run `make bake`"
+from .contract import FIX, RECORD_OF_STEP, SCHEMA_VERSION, BakedSetError, decode, record_for
+
 MAX_MANIFEST_BYTES = 64 << 20  # the cabin's is 40 KB; more is not a manifest the bake wrote
 
-
-class BakedSetError(Exception):
-    def __init__(self, path: Path | str, problem: str) -> None:
-        self.path = Path(path)
-        super().__init__(f"{self.path}: {problem}; {FIX}")
+__all__ = ["FIX", "SCHEMA_VERSION", "BakedSet", "BakedSetError", "sha256_file"]
+R = TypeVar("R")
 
 
 def sha256_file(path: Path) -> str:
@@ -102,6 +101,10 @@ class BakedSet:
             raise BakedSetError(manifest_path, "manifest lacks its 'files' or 'steps' table")
         self.manifest = manifest
         self._listed = {self._resolve(rel) for rel in files}
+        self._records = {}
+        for name in steps:
+            if name in RECORD_OF_STEP:
+                self._records[name] = self._decode(name)
         if verify:
             self.verify()
 
@@ -165,8 +168,41 @@ class BakedSet:
         return name in self.manifest["steps"]
 
     def step(self, name: str) -> dict:
-        """The data a bake step recorded in the manifest."""
-        steps = self.manifest["steps"]
-        if name not in steps or not isinstance(steps[name], dict):
-            raise BakedSetError(self.root / "manifest.json", f"no '{name}' step in the manifest")
-        return steps[name].get("data", {})
+        """The raw JSON a bake step recorded (for tools and tests; the runtime uses `read`)."""
+        self._step_entry(name)
+        return self.manifest["steps"][name]["data"]
+
+    def read(self, record: type[R]) -> R:
+        """A step's data as its runtime/contract.py record (checked when the set was opened)."""
+        name = record.STEP
+        if name not in self._records:
+            self._records[name] = self._decode(name)
+        found = self._records[name]
+        if not isinstance(found, record):
+            where = self.root / "manifest.json"
+            raise BakedSetError(where, f"steps.{name}.data: {getattr(found, 'reason', 'empty')}")
+        return found
+
+    def has_data(self, record: type) -> bool:
+        """Whether the set holds `record`'s step with data (not its "nothing to bake" record)."""
+        return self.has_step(record.STEP) and isinstance(self.read_any(record.STEP), record)
+
+    def read_any(self, name: str):
+        """The decoded data of step `name`, whichever of its records it is."""
+        if name not in self._records:
+            self._records[name] = self._decode(name)
+        return self._records[name]
+
+    def _step_entry(self, name: str) -> dict:
+        where = self.root / "manifest.json"
+        entry = self.manifest["steps"].get(name)
+        if not isinstance(entry, dict):
+            raise BakedSetError(where, f"steps.{name}: missing (no '{name}' step in the manifest)")
+        if "data" not in entry:
+            raise BakedSetError(where, f"steps.{name}.data: missing")
+        return entry
+
+    def _decode(self, name: str):
+        data = self._step_entry(name)["data"]
+        record = record_for(name, data)
+        return decode(record, data, self.root / "manifest.json", f"steps.{name}.data")

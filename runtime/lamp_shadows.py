@@ -16,6 +16,7 @@ import moderngl
 import numpy as np
 
 from .bakeset import BakedSet, BakedSetError
+from .contract import ShadowData
 from .shadow_map import poisson_disk, read_depth_exr
 
 log = logging.getLogger(__name__)
@@ -48,8 +49,8 @@ def _faces(ctx: moderngl.Context, faces: np.ndarray) -> moderngl.TextureArray:
 
 
 def load_lamp_shadows(ctx: moderngl.Context, bakeset: BakedSet, lamps: list) -> LampShadows:
-    entries = bakeset.step("shadow").get("lamps", []) if bakeset.has_step("shadow") else []
-    by_name = {e["name"]: e for e in entries}
+    entries = bakeset.read(ShadowData).lamps if bakeset.has_step(ShadowData.STEP) else ()
+    by_name = {e.name: e for e in entries}
     cubes: list[np.ndarray] = []
     layer, radius = [-1] * MAX_LAMPS, [0.0] * MAX_LAMPS
     for i, lamp in enumerate(lamps[:MAX_LAMPS]):
@@ -57,15 +58,15 @@ def load_lamp_shadows(ctx: moderngl.Context, bakeset: BakedSet, lamps: list) -> 
         if entry is None:
             log.info("lamp %s has no baked shadow cube: it lights unshadowed", lamp.name)
             continue
-        path = bakeset.path(entry["map"])
-        n = int(entry["size"])
+        path = bakeset.path(entry.map)
+        n = entry.size
         # read_depth_exr flips rows to OpenGL order; the cube file is stored unflipped.
         stacked = read_depth_exr(path)[::-1]
         if stacked.shape != (6 * n, n):
             raise BakedSetError(path, f"lamp cube is {stacked.shape}, manifest says 6x{n}x{n}")
         if cubes and cubes[0].shape != stacked.shape:
             raise BakedSetError(path, f"lamp cube is {n}², the first lamp's {cubes[0].shape[1]}²")
-        layer[i], radius[i] = 6 * len(cubes), float(entry["radius"])
+        layer[i], radius[i] = 6 * len(cubes), entry.radius
         cubes.append(stacked)
     if not cubes:
         return LampShadows(_faces(ctx, np.full((1, 1, 1), _NOTHING, np.float32)), layer, radius, 0)

@@ -11,18 +11,16 @@ from rich.progress import track
 from .bakeset import BakedSet
 from .camera_path import FlyCamera, preset_path
 from .frame import Settings
-from .gl import create_headless_context
-from .headless import OffscreenOutput, render_image
-from .renderer import Renderer, camera_from_preset
-from .scene import Scene
+from .headless import open_view, render_image
+from .renderer import camera_from_preset
+from .scene import UnknownPresetError
 
 log = logging.getLogger(__name__)
 
 
 def _setup(bakeset: BakedSet, size: tuple[int, int]):
-    ctx = create_headless_context()
-    scene = Scene(ctx, bakeset)
-    return ctx, scene, Renderer(ctx, scene, size), OffscreenOutput(ctx, size)
+    view = open_view(bakeset, size)
+    return view.ctx, view.scene, view.renderer, view.output
 
 
 def render_still(
@@ -36,7 +34,7 @@ def render_still(
     ctx, scene, renderer, output = _setup(bakeset, size)
     name = camera or next(iter(scene.cameras), None)
     if name is None:
-        raise KeyError("the baked scene has no camera presets")
+        raise UnknownPresetError("the baked scene has no camera presets")
     cam = camera_from_preset(scene.camera_preset(name), size[0] / size[1])
     image = render_image(renderer, output, cam, settings, time)
     Path(out).parent.mkdir(parents=True, exist_ok=True)
@@ -50,7 +48,7 @@ def render_flythrough(
     ctx, scene, renderer, output = _setup(bakeset, size)
     presets = list(scene.cameras.values())
     if not presets:
-        raise KeyError("the baked scene has no camera presets to fly through")
+        raise UnknownPresetError("the baked scene has no camera presets to fly through")
     path = preset_path(presets, scene.camera_box)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -15,7 +15,9 @@ import moderngl
 import numpy as np
 
 from .bakeset import BakedSet, BakedSetError
+from .contract import CameraPreset, MarkersData, SceneData, SunMarker
 from .environment import Lighting, load_lighting
+from .gl import is_software_rasterizer
 from .gltf_model import GltfError, Material, Model, TextureRef, load_model
 from .image_files import read_rgba8
 
@@ -50,42 +52,50 @@ def load_texture(ctx: moderngl.Context, ref: TextureRef) -> moderngl.Texture:
     tex = ctx.texture(image.size, 4, image.tobytes(), **kwargs)
     tex.build_mipmaps()
     tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
-    if "llvmpipe" not in ctx.info.get("GL_RENDERER", ""):
+    if not is_software_rasterizer(ctx):
         tex.anisotropy = 8.0  # a software rasterizer pays for it many times over
     return tex
 
 
-def _sun_from_markers(markers: dict) -> Sun:
-    sun = markers["sun"]
-    direction = np.asarray(sun["direction"], dtype=np.float64)
-    irradiance = np.asarray(sun["color"], dtype=np.float64) * float(sun["strength"])
-    length = float(np.linalg.norm(direction)) if direction.shape == (3,) else 0.0
+class UnknownPresetError(ValueError):
+    """A camera preset name the baked scene does not have (the message lists the presets)."""
+
+
+def unknown_preset(name: str, names) -> UnknownPresetError:
+    return UnknownPresetError(f"no camera preset '{name}' (presets: {', '.join(names) or 'none'})")
+
+
+def _sun_from_marker(sun: SunMarker) -> Sun:
+    """The decoder checked that the numbers are finite; a zero direction is left to catch."""
+    direction = np.asarray(sun.direction, dtype=np.float64)
+    irradiance = np.asarray(sun.color, dtype=np.float64) * sun.strength
+    length = float(np.linalg.norm(direction))
     if not (np.isfinite(length) and length > 1e-6):
-        raise ValueError(f"sun direction {sun['direction']!r} is zero or not finite")
-    if irradiance.shape != (3,) or not np.isfinite(irradiance).all():
+        raise ValueError(f"sun direction {list(sun.direction)!r} is zero or not finite")
+    if not np.isfinite(irradiance).all():
         raise ValueError("sun colour times strength is not 3 finite numbers")
-    return Sun(direction / length, irradiance, float(sun.get("angle", 0.0)))
+    return Sun(direction / length, irradiance, sun.angle)
 
 
 class Scene:
     def __init__(self, ctx: moderngl.Context, bakeset: BakedSet) -> None:
         self.ctx = ctx
         self.bakeset = bakeset
-        self.markers = bakeset.step("markers")
-        gltf_path = bakeset.path(bakeset.step("scene").get("gltf", "scene.gltf"))
+        self.markers = bakeset.read(MarkersData)
+        gltf_path = bakeset.path(bakeset.read(SceneData).gltf)
         try:
             self.model: Model = load_model(gltf_path, confine=bakeset.listed)
         except GltfError as exc:
-            raise BakedSetError(gltf_path, str(exc).split(": ", 1)[-1]) from None
+            raise BakedSetError(gltf_path, exc.problem) from None
         try:
-            self.sun = _sun_from_markers(self.markers)
+            self.sun = _sun_from_marker(self.markers.sun)
         except ValueError as exc:
             raise BakedSetError(bakeset.root / "manifest.json", f"markers step: {exc}") from None
         self.lamps = [lamp for lamp in self.model.lights if lamp.type != "directional"][:MAX_LAMPS]
-        self.cameras = {c["name"]: c for c in self.markers.get("cameras", [])}
-        self.mirrors = self.markers.get("mirrors", [])
-        box = self.markers.get("camera_box")
-        self.camera_box = (np.array(box["min"]), np.array(box["max"])) if box else None
+        self.cameras: dict[str, CameraPreset] = {c.name: c for c in self.markers.cameras}
+        self.mirrors = self.markers.mirrors
+        box = self.markers.camera_box
+        self.camera_box = (np.array(box.min), np.array(box.max)) if box else None
         self.bounds = self.model.bounds()
         self.lighting: Lighting | None = load_lighting(ctx, bakeset)  # None without IBL bake
         self.sky_cubemap = self.lighting.skybox if self.lighting else None
@@ -94,7 +104,7 @@ class Scene:
             "white": self._solid((255, 255, 255, 255)),
             "flat_normal": self._solid((128, 128, 255, 255)),
         }
-        mirror_names = {m["name"] for m in self.mirrors}
+        mirror_names = {m.name for m in self.mirrors}
         self.primitives = [self._upload(p, mirror_names) for p in self.model.primitives]
         log.debug(
             "scene %s: %d primitives, %d materials, %d lamps",
@@ -136,8 +146,7 @@ class Scene:
             (vbo, ibo), len(prim.indices), material, textures, is_mirror, prim.bounds()
         )
 
-    def camera_preset(self, name: str) -> dict:
+    def camera_preset(self, name: str) -> CameraPreset:
         if name not in self.cameras:
-            known = ", ".join(self.cameras) or "none"
-            raise KeyError(f"no camera preset '{name}' (presets: {known})")
+            raise unknown_preset(name, self.cameras)
         return self.cameras[name]

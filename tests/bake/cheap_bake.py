@@ -24,7 +24,7 @@ def _load_cheap(name: str):
 
 def cheap_bake(blend: Path, root: Path, **kw) -> pipeline.BakeReport:
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(pipeline, "STEP_NAMES", CHEAP_STEPS)
+        mp.setattr(pipeline, "step_names", lambda: CHEAP_STEPS)
         mp.setattr(pipeline, "load_step", _load_cheap)
         return pipeline.bake(blend, root, profile="preview", **kw)
 
@@ -33,7 +33,7 @@ def main(argv: list[str]) -> int:
     from bake import cli
 
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(pipeline, "STEP_NAMES", CHEAP_STEPS)
+        mp.setattr(pipeline, "step_names", lambda: CHEAP_STEPS)
         mp.setattr(pipeline, "load_step", _load_cheap)
         return cli.main([argv[0], "--out", argv[1], "--profile", "preview"])
 

@@ -48,7 +48,7 @@ def test_violation_is_one_line_exit_2_and_keeps_the_last_good_set(good, flag, ca
     assert VIOLATIONS[flag] in str(info.value)
     assert info.value.path == bad
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(pipeline, "STEP_NAMES", MARKERS)
+        mp.setattr(pipeline, "step_names", lambda: tuple(MARKERS))
         code = cli.main([str(bad), "--out", str(d / "baked"), "--profile", "preview"])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2

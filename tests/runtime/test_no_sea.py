@@ -17,6 +17,7 @@ import numpy as np
 from bake.pipeline import StepContext, StepResult, build_manifest, sha256_file
 from bake.steps import ocean as ocean_step
 from runtime.bakeset import BakedSet
+from runtime.contract import encode
 from runtime.frame import Settings
 from runtime.headless import OffscreenOutput, render_image
 from runtime.renderer import Renderer, camera_from_preset
@@ -36,6 +37,7 @@ def _baked_without_sea(root: Path) -> Path:
     markers["cameras"] = [
         {
             "name": "down",
+            "order": 0,
             "position": eye.tolist(),
             "forward": forward.tolist(),
             "up": [0.0, 1.0, 0.0],
@@ -48,12 +50,12 @@ def _baked_without_sea(root: Path) -> Path:
     scene_files = {rel: sha256_file(root / rel) for rel in ("scene.gltf", "scene.bin")}
     results = [
         StepResult("markers", "fixture", root, {}, markers, {}),
-        StepResult("scene", "fixture", root, scene_files, {"gltf": "scene.gltf"}, {}),
+        StepResult("scene", "fixture", root, scene_files, encode(fx.scene_data()), {}),
     ]
     ctx = StepContext(root / "fixture.blend", root.name, root, {"markers": results[0]})
     data = ocean_step.run(ctx, ocean_step.PROFILES["preview"])  # the real step
     files = {p.relative_to(root).as_posix(): sha256_file(p) for p in root.glob("ocean/*")}
-    results.append(StepResult("ocean", "fixture", root, files, data, {}))
+    results.append(StepResult("ocean", "fixture", root, files, encode(data), {}))
     manifest = build_manifest(root.name, "preview", Path("fixture.blend"), "0" * 64, results)
     (root / "manifest.json").write_text(json.dumps(manifest, indent=1))
     return root

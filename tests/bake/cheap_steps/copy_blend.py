@@ -10,7 +10,6 @@ from dataclasses import dataclass
 NAME = "copy_blend"
 DEPENDS: tuple[str, ...] = ()
 READS_BLEND = True
-SOURCES = ()
 
 
 @dataclass(frozen=True)
@@ -21,10 +20,17 @@ class Options:
 PROFILES = {"preview": Options(), "final": Options()}
 
 
-def run(ctx, options: Options) -> dict:
+@dataclass(frozen=True)
+class CopyBlendData:
+    STEP = "copy_blend"
+    sha256: str
+    bytes: int
+
+
+def run(ctx, options: Options) -> CopyBlendData:
     data = ctx.blend.read_bytes()
     # The interrupt test makes the step long enough to be interrupted inside it.
     time.sleep(float(os.environ.get("CHEAP_STEP_SECONDS", options.delay)))
     (ctx.out_dir / "blend").mkdir()
     (ctx.out_dir / "blend" / "copy.bin").write_bytes(data)
-    return {"sha256": hashlib.sha256(data).hexdigest(), "bytes": len(data)}
+    return CopyBlendData(hashlib.sha256(data).hexdigest(), len(data))
