@@ -33,13 +33,13 @@ from pathlib import Path
 
 import flip_evaluator
 import numpy as np
-import OpenImageIO as oiio
 from PIL import Image
 
 from runtime.bakeset import BakedSet, BakedSetError, sha256_file
 from runtime.frame import Settings
 from runtime.gl import create_headless_context
 from runtime.headless import OffscreenOutput, render_image
+from runtime.image_read import ImageReadError, read_float_image
 from runtime.renderer import Renderer, camera_from_preset
 from runtime.scene import Scene
 
@@ -89,14 +89,10 @@ def _luminance(rgb: np.ndarray) -> np.ndarray:
 
 
 def _read_exr(path: Path) -> np.ndarray:
-    image = oiio.ImageInput.open(str(path))
-    if image is None:
-        raise BakeError(path, f"cannot read the Cycles reference ({oiio.geterror()})")
     try:
-        pixels = np.asarray(image.read_image(format=oiio.FLOAT), np.float32)
-    finally:
-        image.close()
-    return pixels[..., :3]
+        return read_float_image(path, "the Cycles reference", channels=3)[..., :3]
+    except ImageReadError as exc:
+        raise BakeError(exc.path, exc.problem) from None
 
 
 def _reference_job(bakeset: BakedSet, blend: Path, options: Options) -> dict:

@@ -14,6 +14,7 @@ import numpy as np
 from PIL import Image
 
 from .bakeset import BakedSetError
+from .image_read import ImageReadError, read_float_image
 
 MAX_SIDE = 16384
 # Decoded bytes allowed for one image: the largest the bake writes is a 4096^2 RGBA8 texture
@@ -35,25 +36,11 @@ def read_exr(
 ) -> np.ndarray:
     """(H, W, C) float32 of a float EXR with at least `channels` channels and, when given,
     size = (width, height), both checked before decoding; every value finite."""
-    import OpenImageIO as oiio  # imported here: only the shadow map and the ocean read EXR
-
-    image = oiio.ImageInput.open(str(path))
-    if image is None:
-        raise BakedSetError(path, f"{what} cannot be read ({oiio.geterror()})")
     try:
-        spec = image.spec()
-        w, h, c = spec.width, spec.height, spec.nchannels
-        if size is not None and (w, h) != tuple(size):
-            raise BakedSetError(path, f"{what} is {w}x{h}, the manifest says {size[0]}x{size[1]}")
-        if c < channels:
-            raise BakedSetError(path, f"{what} has {c} channels, want {channels}")
-        _check_size(path, what, w, h, 4 * c)
-        pixels = image.read_image(format=oiio.FLOAT)
-    finally:
-        image.close()
-    if pixels is None:
-        raise BakedSetError(path, f"{what} cannot be decoded ({oiio.geterror()})")
-    pixels = np.asarray(pixels, np.float32).reshape(h, w, c)
+        # The side limit first (a header claiming 1 x 10^9 is refused whatever its channels).
+        pixels = read_float_image(path, what, size, channels, MAX_DECODED_BYTES, MAX_SIDE)
+    except ImageReadError as exc:
+        raise BakedSetError(exc.path, exc.problem) from None
     if not np.isfinite(pixels).all():
         raise BakedSetError(path, f"{what} holds NaN or infinite values")
     return pixels
