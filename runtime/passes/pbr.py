@@ -38,6 +38,18 @@ class PbrPass:
             ctx.vertex_array(self.program, [(p.vao_buffers[0], layout, *attrs)], p.vao_buffers[1])
             for p in scene.primitives
         ]
+        # Depth pre-pass: the same vertex stage, no fragment work; the shading pass then runs
+        # its (costly) fragment shader only where a surface is the nearest one.
+        self.depth_program = programs.program("pbr.glsl", "depth_prepass.glsl")
+        self.depth_vaos = [
+            ctx.vertex_array(
+                self.depth_program,
+                [(p.vao_buffers[0], layout, *attrs)],
+                p.vao_buffers[1],
+                skip_errors=True,  # only in_position is read
+            )
+            for p in scene.primitives
+        ]
         self._set_lights()
         self.shadow = load_shadow_map(ctx, scene.bakeset)  # None: no shadow step, shadows off
         self.lamp_shadows = load_lamp_shadows(ctx, scene.bakeset, scene.lamps)
@@ -101,7 +113,7 @@ class PbrPass:
         pass
 
     def release(self) -> None:
-        for vao in self.vaos:
+        for vao in [*self.vaos, *self.depth_vaos]:
             vao.release()
         if self.shadow is not None:
             self.shadow.release()
@@ -120,6 +132,8 @@ class PbrPass:
         if self.lighting is not None:
             self._bind_environment()
         self.ctx.front_face = "cw" if frame.mirrored else "ccw"
+        self._depth_prepass(frame)
+        self.ctx.depth_func = "<="  # the pre-pass's own depths pass, anything behind them fails
         for prim, vao in zip(self.scene.primitives, self.vaos, strict=True):
             if frame.mirrored and prim.is_mirror:
                 continue
@@ -139,5 +153,24 @@ class PbrPass:
             else:
                 self.ctx.enable(moderngl.CULL_FACE)
             vao.render(moderngl.TRIANGLES)
+        self.ctx.depth_func = "<"
         self.ctx.disable(moderngl.CULL_FACE)
         self.ctx.front_face = "ccw"
+
+    def _depth_prepass(self, frame: Frame) -> None:
+        """Depths of every primitive the shading pass draws, culled as it culls them."""
+        p = self.depth_program
+        p["u_view_proj"].write(gl_bytes(frame.camera.view_proj))
+        p["u_clip_plane"] = tuple(frame.clip_plane)
+        fbo = self.ctx.fbo
+        mask = fbo.color_mask
+        fbo.color_mask = (False, False, False, False)
+        for prim, vao in zip(self.scene.primitives, self.depth_vaos, strict=True):
+            if frame.mirrored and prim.is_mirror:
+                continue
+            if prim.material.double_sided:
+                self.ctx.disable(moderngl.CULL_FACE)
+            else:
+                self.ctx.enable(moderngl.CULL_FACE)
+            vao.render(moderngl.TRIANGLES)
+        fbo.color_mask = mask

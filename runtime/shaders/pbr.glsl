@@ -18,6 +18,7 @@ out vec3 v_world;
 out vec3 v_normal;
 out vec4 v_tangent;
 out vec2 v_uv;
+invariant gl_Position;  // the depth pre-pass (depth_prepass.glsl) must meet the same depths
 
 void main() {
     v_world = in_position;
