@@ -52,7 +52,7 @@ class Renderer:
         self.ctx, self.scene = ctx, scene
         self.raw = RawGL(ctx)
         self.programs = ProgramCache(ctx)
-        self.pbr = PbrPass(ctx, self.programs, scene)
+        self.pbr = PbrPass(ctx, self.programs, scene, self.raw)
         self.sky = SkyPass(ctx, self.programs, scene)
         has_ocean = scene.bakeset.has_data(OceanData)  # no sea marker: no ocean
         self.ocean = OceanPass(ctx, self.programs, scene) if has_ocean else None

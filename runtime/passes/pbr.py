@@ -7,6 +7,7 @@ import numpy as np
 
 from ..environment import MAX_PROBES, Lighting
 from ..frame import Frame
+from ..gl_raw import RawGL
 from ..glsl import ProgramCache
 from ..lamp_shadows import bind_lamp_shadows, load_lamp_shadows
 from ..mathutil import gl_bytes
@@ -24,8 +25,10 @@ PROBE_MARGIN = 0.3
 class PbrPass:
     name = "pbr"
 
-    def __init__(self, ctx: moderngl.Context, programs: ProgramCache, scene: Scene) -> None:
-        self.ctx, self.scene = ctx, scene
+    def __init__(
+        self, ctx: moderngl.Context, programs: ProgramCache, scene: Scene, raw: RawGL
+    ) -> None:
+        self.ctx, self.scene, self.raw = ctx, scene, raw
         self.program = programs.program("pbr.glsl", "pbr.glsl")
         for unit, name in enumerate(TEXTURE_UNITS):
             self.program[name] = unit
@@ -162,9 +165,9 @@ class PbrPass:
         p = self.depth_program
         p["u_view_proj"].write(gl_bytes(frame.camera.view_proj))
         p["u_clip_plane"] = tuple(frame.clip_plane)
-        fbo = self.ctx.fbo
-        mask = fbo.color_mask
-        fbo.color_mask = (False, False, False, False)
+        # Raw glColorMask, as the mirror pass does: moderngl applies a framebuffer's mask only
+        # when it believes that framebuffer bound, which raw binds elsewhere can make untrue.
+        self.raw.ColorMask(0, 0, 0, 0)
         for prim, vao in zip(self.scene.primitives, self.depth_vaos, strict=True):
             if frame.mirrored and prim.is_mirror:
                 continue
@@ -173,4 +176,4 @@ class PbrPass:
             else:
                 self.ctx.enable(moderngl.CULL_FACE)
             vao.render(moderngl.TRIANGLES)
-        fbo.color_mask = mask
+        self.raw.ColorMask(1, 1, 1, 1)
