@@ -42,7 +42,18 @@ log = logging.getLogger(__name__)
 
 SCHEMA_VERSION = 1
 # Order is a valid topological order of DEPENDS; bake/steps/<name>.py for each.
-STEP_NAMES = ("markers", "scene", "usd", "shadow", "ocean", "brdf_lut", "sky", "probes", "ibl")
+STEP_NAMES = (
+    "markers",
+    "scene",
+    "usd",
+    "shadow",
+    "ocean",
+    "brdf_lut",
+    "sky",
+    "lightmap",
+    "probes",
+    "ibl",
+)
 
 
 @dataclass

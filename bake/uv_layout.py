@@ -293,3 +293,59 @@ def pack_layouts(
         small, big = (mid, big) if (w <= 1.0 and h <= 1.0) else (small, mid)
     origins, _, _ = _shelves(box * small, gap)
     return [origins[i] + (uv - lo[i]) * (density[i] * small) for i, uv in enumerate(layouts)]
+
+
+class ChartError(ValueError):
+    """xatlas could not chart mesh number `index` of a lightmap atlas."""
+
+    def __init__(self, index: int, problem: str) -> None:
+        super().__init__(problem)
+        self.index = index
+
+
+def density_layout(
+    meshes: Sequence[tuple[np.ndarray, np.ndarray]],
+    texels_per_unit: float,
+    padding: int,
+    max_side: int = 4096,
+) -> tuple[list[np.ndarray], int]:
+    """One xatlas atlas for all `meshes` (world positions (v, 3), triangles (t, 3)) at
+    `texels_per_unit` texels per metre: per-corner UVs (t, 3, 2) in [0, 1] of a square image,
+    and its side in texels. The density is lowered (with a warning) when the atlas would need
+    more than `max_side` texels. A mesh whose triangles get no chart raises ChartError."""
+    density = float(texels_per_unit)
+    for _attempt in range(6):
+        atlas = xatlas.Atlas()
+        for i, (positions, triangles) in enumerate(meshes):
+            p = np.ascontiguousarray(positions, np.float32)
+            t = np.ascontiguousarray(triangles, np.uint32)
+            if not np.isfinite(p).all():
+                raise ChartError(i, "vertex positions are not finite")
+            if len(t) == 0 or float(_area3d(p, t).sum()) <= 0.0:
+                raise ChartError(i, "no triangle has any area to chart")
+            try:
+                atlas.add_mesh(p, t)
+            except (RuntimeError, ValueError) as exc:
+                raise ChartError(i, f"xatlas rejects the mesh ({exc})") from None
+        options = xatlas.PackOptions()
+        options.padding = padding
+        options.bilinear = True
+        options.rotate_charts = True
+        options.texels_per_unit = density
+        atlas.generate(xatlas.ChartOptions(), options)
+        side = max(atlas.width, atlas.height, 1)
+        if side <= max_side:
+            break
+        log.warning("lightmap atlas of %d texels: density lowered to fit %d", side, max_side)
+        density *= 0.97 * max_side / side
+    out = []
+    for i, (positions, triangles) in enumerate(meshes):
+        vmapping, indices, uvs = atlas[i]
+        if len(indices) != len(triangles) or not np.array_equal(vmapping[indices], triangles):
+            raise ChartError(i, "xatlas dropped or reordered triangles")
+        uv = uvs[indices].astype(np.float64) * (atlas.width, atlas.height) / side
+        lost = (np.abs(_signed_area(uv)) <= 0.0) & (_area3d(positions, triangles) > 0.0)
+        if lost.all():
+            raise ChartError(i, "xatlas gave none of its triangles a chart")
+        out.append(uv)
+    return out, side

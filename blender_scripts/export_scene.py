@@ -1,8 +1,9 @@
 """Child job: validate the .blend, prepare its meshes, bake its materials, export glTF 2.0.
 
 Job: {"blend", "out_dir", "maps_dir", "resolution", "samples", "ao_samples", "ao_distance",
-"padding", "merge_distance", "threads"}. Writes out_dir/scene.gltf + scene.bin (geometry with one
-UV map, the one the maps were baked through, and MikkTSpace tangents for it), and one .npz of
+"padding", "merge_distance", "threads"}. Writes out_dir/scene.gltf + scene.bin (geometry with the
+UV map the maps were baked through as TEXCOORD_0, MikkTSpace tangents for it, and the lightmap
+atlas as TEXCOORD_1), and one .npz of
 baked planes per material into maps_dir; the parent turns those into textures and points the
 glTF materials at them (bake/steps/scene.py).
 
@@ -23,7 +24,14 @@ from bake_materials import bake_materials, save_maps  # noqa: E402
 from contract import use_render_levels  # noqa: E402
 from job import JobError, main, open_blend, report  # noqa: E402
 from markers import read_markers  # noqa: E402
-from prepare_meshes import GEOMETRY, clean, keep_only_bake_uv, lay_out, realize  # noqa: E402
+from prepare_meshes import (  # noqa: E402
+    GEOMETRY,
+    clean,
+    keep_only_bake_uv,
+    lay_out,
+    lay_out_lightmap,
+    realize,
+)
 
 
 def validate(scene, blend: str) -> None:
@@ -67,6 +75,11 @@ def run(job: dict) -> dict:
     cleanup = clean(objects, float(job["merge_distance"]))
     t1 = time.perf_counter()
     uv = lay_out(objects, int(job["resolution"]), int(job["padding"]))
+    lightmap = None
+    if job.get("lightmap_texels_per_metre"):
+        lightmap = lay_out_lightmap(
+            objects, float(job["lightmap_texels_per_metre"]), int(job["lightmap_padding"]), blend
+        )
     t2 = time.perf_counter()
     maps = bake_materials(scene, objects, job)
     files = save_maps(maps, Path(job["maps_dir"]))
@@ -92,7 +105,7 @@ def run(job: dict) -> dict:
         f"bake {t3 - t2:.1f} s, glTF export {t4 - t3:.1f} s"
     )
     meshes = {o.name: {"cleanup": cleanup[o.name], "uv": uv[o.name]} for o in objects}
-    return {"meshes": meshes, "maps": files}
+    return {"meshes": meshes, "maps": files, "lightmap_atlas": lightmap}
 
 
 if __name__ == "__main__":

@@ -23,13 +23,20 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # the repo: bake/ is numpy-only
 
-from job import report  # noqa: E402
+from job import JobError, report  # noqa: E402
 
 from bake.mesh_cleanup import clean_mesh, triangle_areas  # noqa: E402
-from bake.uv_layout import check_uvs, new_layout, pack_layouts  # noqa: E402
+from bake.uv_layout import (  # noqa: E402
+    ChartError,
+    check_uvs,
+    density_layout,
+    new_layout,
+    pack_layouts,
+)
 
 GEOMETRY = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
 BAKE_UV = "seacabin_bake"
+LIGHTMAP_UV = "seacabin_lightmap"  # exported second: glTF TEXCOORD_1
 # Attribute types carried through the cleanup: foreach key, width, numpy type.
 _ACCESS = {
     "FLOAT": ("value", 1, np.float32),
@@ -264,21 +271,45 @@ def lay_out(objects, resolution: int, padding: int) -> dict[str, dict]:
         for (obj, tris), uv in zip(users[mat_name], layouts, strict=True):
             bake_uv[obj.name][tris] = uv
     for obj in objects:
-        layer = obj.data.uv_layers.new(name=BAKE_UV, do_init=False)
-        # read_mesh's triangles are the mesh's loops in order (write_mesh made them so).
-        tris = obj.data.loop_triangles
-        loops = _get(tris, "loops", len(tris), 3, np.int64)
-        flat = np.zeros((len(obj.data.loops), 2), np.float32)
-        flat[loops.ravel()] = bake_uv[obj.name].reshape(-1, 2)
-        layer.data.foreach_set("uv", flat.ravel())
+        _set_uv(obj, BAKE_UV, bake_uv[obj.name])
     return log
 
 
+def _set_uv(obj, name: str, corner_uv: np.ndarray) -> None:
+    layer = obj.data.uv_layers.new(name=name, do_init=False)
+    # read_mesh's triangles are the mesh's loops in order (write_mesh made them so).
+    tris = obj.data.loop_triangles
+    loops = _get(tris, "loops", len(tris), 3, np.int64)
+    flat = np.zeros((len(obj.data.loops), 2), np.float32)
+    flat[loops.ravel()] = corner_uv.reshape(-1, 2)
+    layer.data.foreach_set("uv", flat.ravel())
+
+
+def lay_out_lightmap(objects, texels_per_metre: float, padding: int, blend: str) -> dict:
+    """Give every mesh the UV map LIGHTMAP_UV: one xatlas atlas for the whole scene at one
+    texel density (world metres), charts `padding` texels apart. Returns the atlas side."""
+    meshes = []
+    for obj in objects:
+        a = read_mesh(obj.data)
+        used, local = np.unique(a.triangles, return_inverse=True)
+        meshes.append((_world_positions(obj, a.positions)[used], local.reshape(-1, 3)))
+    try:
+        layouts, side = density_layout(meshes, texels_per_metre, padding)
+    except ChartError as exc:
+        raise JobError(blend, f"mesh '{objects[exc.index].name}': lightmap UVs: {exc}") from None
+    for obj, uv in zip(objects, layouts, strict=True):
+        _set_uv(obj, LIGHTMAP_UV, uv)
+    report(f"lightmap atlas: {side}² texels at {texels_per_metre:g} texels/m")
+    return {"size": side, "texels_per_metre": texels_per_metre, "padding": padding}
+
+
 def keep_only_bake_uv(objects) -> None:
-    """The exported meshes carry one UV map, the one the textures were baked through."""
+    """The exported meshes carry the UV map the textures were baked through (TEXCOORD_0) and,
+    where there is one, the lightmap's (TEXCOORD_1)."""
+    keep = (BAKE_UV, LIGHTMAP_UV)
     for obj in objects:
         layers = obj.data.uv_layers
-        for layer in [layer for layer in layers if layer.name != BAKE_UV]:
+        for layer in [layer for layer in layers if layer.name not in keep]:
             layers.remove(layer)
         layers[BAKE_UV].name = "UVMap"
         layers["UVMap"].active = True

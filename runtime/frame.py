@@ -35,6 +35,7 @@ class Settings:
     shadows: str = "pcf"  # off | pcf | pcss
     shadow_kernel: int = 16  # Poisson taps
     lamp_shadows: bool = True  # the lamps' baked distance cubes (runtime/lamp_shadows.py)
+    lightmap: bool = True  # baked diffuse indirect light (runtime/lightmap.py); off: probe SH9
     mirror: bool = True
     ocean: bool = True
     ocean_wireframe: bool = False

@@ -64,6 +64,7 @@ class Primitive:
     tangents: np.ndarray  # (n, 4) world space xyz + handedness w
     uvs: np.ndarray  # (n, 2)
     indices: np.ndarray  # (m,) uint32
+    lightmap_uvs: np.ndarray | None  # (n, 2) TEXCOORD_1, the lightmap atlas; None without
     material: int  # index into Model.materials
     extras: dict = field(default_factory=dict)  # the node's extras (Blender custom properties)
 
@@ -359,6 +360,7 @@ def _primitive(reader: _Reader, prim, mesh, node, world, n_materials: int) -> Pr
     nrm = attribute(attrs.NORMAL, "VEC3", 3)
     tan = attribute(attrs.TANGENT, "VEC4", 4)
     uv = attribute(attrs.TEXCOORD_0, "VEC2", 2)
+    uv1 = None if attrs.TEXCOORD_1 is None else attribute(attrs.TEXCOORD_1, "VEC2", 2)
     if prim.indices is not None:
         idx = reader.accessor(prim.indices, ("SCALAR",), "indices").ravel()
         if idx.dtype.kind != "u":
@@ -391,6 +393,7 @@ def _primitive(reader: _Reader, prim, mesh, node, world, n_materials: int) -> Pr
         tangents=wt.astype(np.float32),
         uvs=uv,
         indices=idx.astype(np.uint32),
+        lightmap_uvs=uv1,
         material=material,
         extras=_dict(node.extras),
     )

@@ -18,6 +18,7 @@ from .bakeset import BakedSet, BakedSetError
 from .environment import Lighting, load_lighting
 from .gltf_model import GltfError, Material, Model, TextureRef, load_model
 from .image_files import read_rgba8
+from .lightmap import load_lightmap
 
 log = logging.getLogger(__name__)
 
@@ -40,6 +41,7 @@ class GpuPrimitive:
     textures: dict[str, moderngl.Texture]
     is_mirror: bool
     bounds: tuple[np.ndarray, np.ndarray]
+    has_lightmap_uvs: bool = False  # the glTF gave it TEXCOORD_1
 
 
 def load_texture(ctx: moderngl.Context, ref: TextureRef) -> moderngl.Texture:
@@ -89,6 +91,7 @@ class Scene:
         self.bounds = self.model.bounds()
         self.lighting: Lighting | None = load_lighting(ctx, bakeset)  # None without IBL bake
         self.sky_cubemap = self.lighting.skybox if self.lighting else None
+        self.lightmap: moderngl.Texture | None = load_lightmap(ctx, bakeset)  # None: SH9 only
         self._textures: dict[tuple[Path, bool], moderngl.Texture] = {}
         self.defaults = {
             "white": self._solid((255, 255, 255, 255)),
@@ -117,7 +120,8 @@ class Scene:
 
     def _upload(self, prim, mirror_names: set[str]) -> GpuPrimitive:
         material = self.model.materials[prim.material]
-        vertices = np.hstack([prim.positions, prim.normals, prim.tangents, prim.uvs])
+        uv1 = prim.lightmap_uvs if prim.lightmap_uvs is not None else np.zeros_like(prim.uvs)
+        vertices = np.hstack([prim.positions, prim.normals, prim.tangents, prim.uvs, uv1])
         vbo = self.ctx.buffer(vertices.astype("f4").tobytes())
         ibo = self.ctx.buffer(prim.indices.astype("u4").tobytes())
         slots = {
@@ -133,7 +137,13 @@ class Scene:
         }
         is_mirror = prim.extras.get("seacabin_role") == "mirror" or prim.node_name in mirror_names
         return GpuPrimitive(
-            (vbo, ibo), len(prim.indices), material, textures, is_mirror, prim.bounds()
+            (vbo, ibo),
+            len(prim.indices),
+            material,
+            textures,
+            is_mirror,
+            prim.bounds(),
+            prim.lightmap_uvs is not None,
         )
 
     def camera_preset(self, name: str) -> dict:

@@ -57,10 +57,16 @@ class Options:
     merge_distance: float = 1e-5  # m; vertices closer than this are one vertex
     bits: int = 8  # PNG bits per channel (8 or 16)
     threads: int = 2  # Cycles CPU threads
+    # The lightmap atlas (TEXCOORD_1, baked by step `lightmap`): one xatlas atlas for the whole
+    # scene at this density in texels per metre of surface; 0: no lightmap UVs.
+    lightmap_texels_per_metre: float = 32.0
+    lightmap_padding: int = 2  # texels between charts (the lightmap bake dilates into them)
 
 
 PROFILES = {
-    "preview": Options(resolution=256, samples=4, ao_samples=16, padding=4),
+    "preview": Options(
+        resolution=256, samples=4, ao_samples=16, padding=4, lightmap_texels_per_metre=10.0
+    ),
     "final": Options(),
 }
 
@@ -148,6 +154,8 @@ def run(ctx: StepContext, options: Options) -> dict:
             "padding": options.padding,
             "merge_distance": options.merge_distance,
             "threads": options.threads,
+            "lightmap_texels_per_metre": options.lightmap_texels_per_metre,
+            "lightmap_padding": options.lightmap_padding,
         }
         result = run_blender_script("export_scene", job, Path(ctx.blend))
         ctx.progress(0.9)
@@ -162,4 +170,5 @@ def run(ctx: StepContext, options: Options) -> dict:
         "untextured_materials": untextured,
         "zero_tangents_replaced": tangents,
         "meshes": result["meshes"],
+        "lightmap_atlas": result.get("lightmap_atlas"),  # TEXCOORD_1: {size, texels_per_metre}
     }

@@ -58,7 +58,7 @@ SILVER_F0 = (0.972, 0.960, 0.915)
 GLASS_T0 = (0.975, 0.988, 0.980)
 CLEAR_COLOR = (0.0, 0.0, 0.0, 1.0)  # what Renderer.render clears to
 MASK_POLYGON_OFFSET = (-1.0, -1.0)  # pulls the mask toward the eye: no z-fight with the pbr pass
-_POSITION_ONLY = "3f 36x"  # the scene's interleaved vertices: position, then 36 bytes skipped
+_POSITION_ONLY = "3f 44x"  # the scene's interleaved vertices: position, then 44 bytes skipped
 
 
 def reflection_matrix(plane) -> np.ndarray:

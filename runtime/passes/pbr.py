@@ -9,6 +9,7 @@ from ..environment import MAX_PROBES, Lighting
 from ..frame import Frame
 from ..glsl import ProgramCache
 from ..lamp_shadows import bind_lamp_shadows, load_lamp_shadows
+from ..lightmap import UNIT as LIGHTMAP_UNIT
 from ..mathutil import gl_bytes
 from ..scene import MAX_LAMPS, Scene
 from ..shadow_map import bind_sun_shadow, load_shadow_map
@@ -30,8 +31,9 @@ class PbrPass:
         for name, unit in IBL_UNITS.items():  # set even without IBL: samplers must not share units
             self.program[name] = unit
         self.program["emissive_tex"] = EMISSIVE_UNIT
-        layout = "3f 3f 4f 2f"
-        attrs = ("in_position", "in_normal", "in_tangent", "in_uv")
+        self.program["lightmap_tex"] = LIGHTMAP_UNIT
+        layout = "3f 3f 4f 2f 2f"
+        attrs = ("in_position", "in_normal", "in_tangent", "in_uv", "in_lightmap_uv")
         self.vaos = [
             ctx.vertex_array(self.program, [(p.vao_buffers[0], layout, *attrs)], p.vao_buffers[1])
             for p in scene.primitives
@@ -106,6 +108,9 @@ class PbrPass:
         p["u_ibl"] = bool(frame.settings.ibl and self.lighting is not None)
         if self.lighting is not None:
             self._bind_environment()
+        lightmap = self.scene.lightmap if frame.settings.lightmap else None
+        if lightmap is not None:
+            lightmap.use(LIGHTMAP_UNIT)
         for prim, vao in zip(self.scene.primitives, self.vaos, strict=True):
             if skip_mirrors and prim.is_mirror:
                 continue
@@ -117,6 +122,7 @@ class PbrPass:
             p["u_normal_scale"] = m.normal_texture.scale if m.normal_texture else 1.0
             p["u_occlusion_strength"] = m.occlusion_texture.scale if m.occlusion_texture else 0.0
             p["u_has_tangents"] = m.normal_texture is not None
+            p["u_has_lightmap"] = lightmap is not None and prim.has_lightmap_uvs
             for unit, name in enumerate(TEXTURE_UNITS):
                 prim.textures[name].use(unit)
             prim.textures["emissive_tex"].use(EMISSIVE_UNIT)

@@ -63,53 +63,35 @@ vec3 ibl_box_project(vec3 pos, vec3 r, vec3 probe_pos, vec3 box_min, vec3 box_ma
     return pos + r * t - probe_pos;
 }
 
-// All of IBL for a glTF metallic-roughness surface: outgoing radiance. Diffuse is Lambert
-// scaled by 1 - (F0 A + B), the energy the specular lobe did not reflect (a single-scattering
-// approximation); ao multiplies diffuse and, through ibl_specular_occlusion, specular.
+// Diffuse albedo under image-based (or baked) light: Lambert scaled by 1 - (F0 A + B), the
+// energy the specular lobe did not reflect (a single-scattering approximation).
+vec3 ibl_diffuse_albedo(vec3 base_color, float metallic, vec3 spec_albedo) {
+    return (1.0 - spec_albedo) * (1.0 - metallic) * base_color;
+}
+
+// All of IBL for a glTF metallic-roughness surface: outgoing radiance. ao multiplies diffuse
+// and, through ibl_specular_occlusion, specular. sh_diffuse = 0 leaves the diffuse part out
+// (a lightmapped surface: runtime/shaders/pbr.glsl adds the lightmap's instead).
 vec3 ibl_shade(vec3 n, vec3 v, vec3 base_color, float metallic, float roughness, float ao,
-               vec3 sh[9], samplerCube specular, float levels, sampler2D lut, vec3 lookup_dir) {
+               vec3 sh[9], samplerCube specular, float levels, sampler2D lut, vec3 lookup_dir,
+               float sh_diffuse) {
     float NdotV = clamp(dot(n, v), 1e-4, 1.0);
     vec3 f0 = mix(vec3(0.04), base_color, metallic);
     vec2 ab = ibl_brdf_lut(lut, NdotV, roughness);
     vec3 spec_albedo = f0 * ab.x + ab.y;
-    vec3 diffuse = (1.0 - spec_albedo) * (1.0 - metallic) * base_color
+    vec3 diffuse = sh_diffuse * ibl_diffuse_albedo(base_color, metallic, spec_albedo)
                  * ibl_sh9_irradiance(sh, n) * ao;
     vec3 spec = ibl_prefiltered(specular, lookup_dir, roughness, levels) * spec_albedo
               * ibl_specular_occlusion(NdotV, ao, roughness);
     return diffuse + spec;
 }
 
-#ifdef IBL_EVAL_KERNEL
-// A compute entry point that evaluates the lookups above for a list of inputs, so that tests
-// can compare them with numpy (tests/bake/test_sh9.py, test_cubemap.py, test_brdf_lut.py).
-// Input i is two vec4: (direction, roughness) and (position, N.V); output i is four vec4:
-// SH9 irradiance, prefiltered radiance, box-projected direction, (A, B, spec. occlusion, 0).
-layout(local_size_x = 64) in;
-uniform int u_count;
-uniform vec3 u_sh9[9];
-uniform samplerCube u_specular;
-uniform float u_levels;
-uniform sampler2D u_lut;
-uniform float u_ao;
-uniform vec3 u_probe_pos;
-uniform vec3 u_box_min;
-uniform vec3 u_box_max;
-layout(std430, binding = 0) readonly buffer EvalIn { vec4 eval_in[]; };
-layout(std430, binding = 1) writeonly buffer EvalOut { vec4 eval_out[]; };
-
-void main() {
-    int i = int(gl_GlobalInvocationID.x);
-    if (i >= u_count) return;
-    vec3 d = eval_in[2 * i].xyz;
-    float roughness = eval_in[2 * i].w;
-    vec3 pos = eval_in[2 * i + 1].xyz;
-    float NdotV = eval_in[2 * i + 1].w;
-    eval_out[4 * i] = vec4(ibl_sh9_irradiance(u_sh9, d), 0.0);
-    eval_out[4 * i + 1] = vec4(ibl_prefiltered(u_specular, d, roughness, u_levels), 0.0);
-    eval_out[4 * i + 2] = vec4(ibl_box_project(pos, d, u_probe_pos, u_box_min, u_box_max), 0.0);
-    eval_out[4 * i + 3] = vec4(ibl_brdf_lut(u_lut, NdotV, roughness),
-                               ibl_specular_occlusion(NdotV, u_ao, roughness), 0.0);
+// Diffuse light from a lightmap texel (E / pi, occlusion already in it: no ao).
+vec3 ibl_lightmap_diffuse(vec3 n, vec3 v, vec3 base_color, float metallic, float roughness,
+                          sampler2D lut, vec3 lightmap) {
+    vec3 f0 = mix(vec3(0.04), base_color, metallic);
+    vec2 ab = ibl_brdf_lut(lut, clamp(dot(n, v), 1e-4, 1.0), roughness);
+    return ibl_diffuse_albedo(base_color, metallic, f0 * ab.x + ab.y) * lightmap;
 }
-#endif
 
 #endif

@@ -10,6 +10,7 @@ layout(location = 0) in vec3 in_position;   // world space (the loader pre-trans
 layout(location = 1) in vec3 in_normal;
 layout(location = 2) in vec4 in_tangent;
 layout(location = 3) in vec2 in_uv;
+layout(location = 4) in vec2 in_lightmap_uv;  // TEXCOORD_1 (zeros where the glTF has none)
 
 uniform mat4 u_view_proj;
 uniform vec4 u_clip_plane;   // world plane; negative side is clipped (mirror pass)
@@ -18,12 +19,14 @@ out vec3 v_world;
 out vec3 v_normal;
 out vec4 v_tangent;
 out vec2 v_uv;
+out vec2 v_lightmap_uv;
 
 void main() {
     v_world = in_position;
     v_normal = in_normal;
     v_tangent = in_tangent;
     v_uv = in_uv;
+    v_lightmap_uv = in_lightmap_uv;
     gl_ClipDistance[0] = dot(vec4(in_position, 1.0), u_clip_plane);
     gl_Position = u_view_proj * vec4(in_position, 1.0);
 }
@@ -34,6 +37,7 @@ in vec3 v_world;
 in vec3 v_normal;
 in vec4 v_tangent;
 in vec2 v_uv;
+in vec2 v_lightmap_uv;
 
 uniform vec3 u_camera_pos;
 uniform vec3 u_sun_dir;          // toward the sun
@@ -77,6 +81,10 @@ uniform sampler2D metal_rough_tex;   // glTF: G = roughness, B = metallic
 uniform sampler2D normal_tex;
 uniform sampler2D occlusion_tex;     // glTF: R = occlusion (the same ARM image)
 uniform sampler2D emissive_tex;      // sRGB, decoded on upload; white when absent
+// Lightmap (runtime/lightmap.py): E / pi of all diffuse light but direct sun and lamps. Where
+// a surface has one it replaces the probes' SH9 diffuse; the probes keep the specular part.
+uniform bool u_has_lightmap;
+uniform sampler2D lightmap_tex;
 
 layout(location = 0) out vec4 out_color;
 
@@ -112,35 +120,36 @@ float probe_influence(vec3 p, int i) {
 }
 
 vec3 probe_light(int i, vec3 N, vec3 V, vec3 base, float metallic, float roughness, float ao,
-                 vec3 R) {
+                 vec3 R, float sh_diffuse) {
     vec3 sh[9];
     for (int k = 0; k < 9; ++k) sh[k] = u_probe_sh[9 * i + k];
     vec3 dir = ibl_box_project(v_world, R, u_probe_pos[i], u_probe_min[i], u_probe_max[i]);
     if (i == 0)
         return ibl_shade(N, V, base, metallic, roughness, ao, sh, u_probe_specular0,
-                         u_probe_levels[0], u_brdf_lut, dir);
+                         u_probe_levels[0], u_brdf_lut, dir, sh_diffuse);
     return ibl_shade(N, V, base, metallic, roughness, ao, sh, u_probe_specular1,
-                     u_probe_levels[1], u_brdf_lut, dir);
+                     u_probe_levels[1], u_brdf_lut, dir, sh_diffuse);
 }
 
 // Split-sum IBL from the probes in order of precedence, each taking its influence of what the
 // ones before it left (the first probe whose box holds the point takes all of it), and the sky
 // for the rest.
-vec3 image_based_light(vec3 N, vec3 V, vec3 base, float metallic, float roughness, float ao) {
+vec3 image_based_light(vec3 N, vec3 V, vec3 base, float metallic, float roughness, float ao,
+                       float sh_diffuse) {
     vec3 R = ibl_dominant_direction(N, reflect(-V, N), roughness);
     vec3 light = vec3(0.0);
     float left = 1.0;
     for (int i = 0; i < u_probe_count; ++i) {
         float w = left * probe_influence(v_world, i);
         if (w <= 0.0) continue;
-        light += w * probe_light(i, N, V, base, metallic, roughness, ao, R);
+        light += w * probe_light(i, N, V, base, metallic, roughness, ao, R, sh_diffuse);
         left -= w;
     }
     if (left <= 0.0) return light;
     vec3 sh[9];
     for (int k = 0; k < 9; ++k) sh[k] = u_sky_sh[k];
     return light + left * ibl_shade(N, V, base, metallic, roughness, ao, sh, u_sky_specular,
-                                    u_sky_levels, u_brdf_lut, R);
+                                    u_sky_levels, u_brdf_lut, R, sh_diffuse);
 }
 
 void main() {
@@ -169,7 +178,13 @@ void main() {
         color += brdf_direct(N, V, L, base.rgb, metallic, roughness, E);
     }
     if (u_ibl) {
-        color += image_based_light(N, V, base.rgb, metallic, roughness, ao);
+        // Light counted once: a lightmapped surface takes its diffuse indirect light from the
+        // lightmap alone, its specular from the probes; the rest from the probes' SH9 too.
+        color += image_based_light(N, V, base.rgb, metallic, roughness, ao,
+                                   u_has_lightmap ? 0.0 : 1.0);
+        if (u_has_lightmap)
+            color += ibl_lightmap_diffuse(N, V, base.rgb, metallic, roughness, u_brdf_lut,
+                                          texture(lightmap_tex, v_lightmap_uv).rgb);
     } else {
         vec3 c_diff = mix(base.rgb, vec3(0.0), metallic);
         color += u_ambient * c_diff * ao;

@@ -1,0 +1,125 @@
+"""Step `lightmap`: the diffuse light the runtime does not compute, baked by Cycles per texel.
+
+The scene step gives every static mesh a second UV set (TEXCOORD_1): one xatlas atlas for the
+whole scene at the profile's texel density (bake/steps/scene.py `lightmap_texels_per_metre`).
+Here one Blender child (blender_scripts/bake_lightmap.py) bakes into that atlas, from the baked
+glTF's geometry and materials under the .blend's lights and the physical sky of step `sky`:
+  INDIRECT diffuse in the full scene + DIRECT diffuse with the sun lamp and lamps hidden,
+i.e. everything but the direct sun and lamp light that the runtime adds itself (light counted
+once, docs in the README's design notes). Cycles' bake margin dilates each chart outward, so
+bilinear taps at chart borders read the chart's own light.
+
+Denoising: OpenImageDenoise runs inside Cycles on rendered frames only (no Python access to it in
+bpy), so the bake takes enough samples per texel for its small atlas instead, and the parent
+removes the remaining fireflies (single texels far above their 3x3 neighbourhood's median).
+
+Writes lightmap/lightmap.exr: float32 RGB, E / pi (W m^-2 sr^-1 per unit albedo: what a white
+Lambertian surface reflects, the unit of the probes' SH9), top image row at v = 0 of TEXCOORD_1
+as glTF images are stored.
+"""
+
+from __future__ import annotations
+
+import logging
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy import ndimage
+
+from ..blender import SCRIPTS, run_blender_script
+from ..errors import BakeError
+from ..formats.exr import write_exr
+from ..pipeline import StepContext
+from . import sky as sky_step
+
+log = logging.getLogger(__name__)
+
+NAME = "lightmap"
+DEPENDS: tuple[str, ...] = ("markers", "scene", "sky")
+READS_BLEND = True  # the lights and the world come from the .blend
+SOURCES = (
+    SCRIPTS / "bake_lightmap.py",
+    SCRIPTS / "render_environment.py",
+    SCRIPTS / "job.py",
+    Path(sky_step.__file__),
+)
+MAP = "lightmap/lightmap.exr"
+_FIREFLY = 4.0  # a texel this many times its neighbourhood's median (plus a floor) is clamped
+
+
+@dataclass(frozen=True)
+class Options:
+    samples: int = 256  # Cycles samples per texel, per pass
+    margin: int = 4  # texels each chart is dilated by (Cycles bake margin, EXTEND)
+    seed: int = 1
+    world_map: int = 256  # importance-map size for the world (a smooth sky, no disc)
+    sky: sky_step.SkyModel = sky_step.SkyModel()
+    sea: sky_step.SeaSurface = sky_step.SeaSurface()
+    threads: int = 0  # 0: Cycles picks
+
+
+PROFILES = {"preview": Options(samples=64, margin=2), "final": Options()}
+
+
+def remove_fireflies(image: np.ndarray) -> tuple[np.ndarray, int]:
+    """Clamp texels far brighter than the median of their 3x3 neighbourhood to that median
+    (per channel): the rare path Cycles finds at low sample counts, not a feature of the map."""
+    median = ndimage.median_filter(image, size=(3, 3, 1), mode="nearest")
+    floor = 1e-3 + 0.01 * float(np.median(image))
+    hot = image > _FIREFLY * median + floor
+    return np.where(hot, median, image), int(hot.any(axis=2).sum())
+
+
+def run(ctx: StepContext, options: Options) -> dict:
+    scene = ctx.deps["scene"]
+    atlas = scene.data.get("lightmap_atlas")
+    if not atlas:
+        log.info("lightmap: the scene step laid out no lightmap atlas")
+        return {"map": None}
+    size = int(atlas["size"])
+    sky = ctx.deps["sky"].data
+    job = sky_step.base_job(ctx, "lightmap", options.sky, options.sea)
+    # The sky step has resolved the sky's strength already (measured when the world gives none).
+    job["sky_defaults"]["strength"] = sky.get("sky_strength")
+    with tempfile.TemporaryDirectory(prefix="seacabin-lightmap-") as tmp:
+        out = {"indirect": f"{tmp}/indirect.npy", "direct": f"{tmp}/direct.npy"}
+        job.update(
+            gltf=str(scene.path(scene.data.get("gltf", "scene.gltf"))),
+            size=size,
+            samples=options.samples,
+            margin=options.margin,
+            seed=options.seed,
+            threads=options.threads,
+            world_map=options.world_map,
+            out=out,
+        )
+        result = run_blender_script("bake_lightmap", job, Path(ctx.blend))
+        ctx.progress(0.9)
+        indirect, direct = (np.load(out[k]).astype(np.float32) for k in ("indirect", "direct"))
+    light = indirect + direct
+    if light.shape != (size, size, 3) or not np.isfinite(light).all():
+        raise BakeError(ctx.blend, f"the lightmap bake gave {light.shape} or non-finite texels")
+    light, hot = remove_fireflies(np.maximum(light, 0.0))
+    write_exr(ctx.out_dir / MAP, light[::-1])  # Blender's rows go bottom up; files top down
+    log.info(
+        "lightmap: %d² texels at %g texels/m, %d samples, %d fireflies clamped, mean %.4g",
+        size,
+        atlas["texels_per_metre"],
+        options.samples,
+        hot,
+        float(light.mean()),
+    )
+    ctx.progress(1.0)
+    return {
+        "map": MAP,
+        "size": [size, size],
+        "texcoord": 1,
+        "texels_per_metre": atlas["texels_per_metre"],
+        "samples": options.samples,
+        "encoding": "float32 RGB E/pi per unit albedo; top image row at TEXCOORD_1 v = 0",
+        "holds": "indirect diffuse of sun, sky, lamps, emission + direct sky and emission",
+        "meshes": result["meshes"],
+        "fireflies_clamped": hot,
+    }

@@ -1,0 +1,113 @@
+"""Child job: Cycles-bake the scene's lightmap through its glTF's TEXCOORD_1.
+
+The .blend gives the lights (its sun lamp and lamps, with their radii) and the world, rebuilt
+as the physical sky of step `sky` without its disc; its geometry is replaced by the baked glTF
+(the triangles, baked materials and emission the runtime draws, so what the lightmap holds is
+exactly what falls on what the viewer shows), plus the render-only sea plane.
+
+Light counted once: the runtime computes the direct light of the sun and the lamps itself, so
+the lightmap holds the rest of the diffuse light. Two DIFFUSE bakes, light only (no COLOR):
+  1. INDIRECT in the full scene: every light path with at least one bounce (sun, sky, lamps and
+     emissive surfaces bounced off walls, floor, furniture, sea);
+  2. DIRECT with the sun lamp and the lamps hidden: the sky and emissive surfaces seen directly.
+Their sum is what a white Lambertian surface reflects, E / pi (Cycles' diffuse light passes are
+radiance over albedo), the same unit as the probes' SH9 irradiance. Written as a float32 (h, w,
+3) .npy per pass, rows bottom first (Blender's pixel order).
+
+Job: {"blend", "gltf", "size", "samples", "margin", "seed", "threads", "sun", "sky_defaults",
+"sea", "world_map", "out": {"indirect", "direct"}}.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+import bpy  # noqa: E402
+import numpy as np  # noqa: E402
+from job import JobError, main, open_blend, report  # noqa: E402
+from render_environment import add_sea, build_world, resolve_sky  # noqa: E402
+
+UV_NAME = "seacabin_lightmap"
+IMAGE = "seacabin_lightmap"
+
+
+def _replace_geometry(scene, gltf: str) -> list:
+    """The .blend's lights stay; its geometry gives way to the baked glTF's meshes."""
+    for ob in list(scene.objects):
+        if ob.type != "LIGHT":
+            bpy.data.objects.remove(ob, do_unlink=True)
+    before = set(bpy.data.objects)
+    bpy.ops.import_scene.gltf(filepath=gltf, import_shading="NORMALS")
+    meshes = []
+    for ob in set(bpy.data.objects) - before:
+        if ob.type != "MESH":
+            bpy.data.objects.remove(ob, do_unlink=True)  # its lamps and cameras: the .blend's stay
+        elif len(ob.data.uv_layers) >= 2:
+            ob.data.uv_layers[1].name = UV_NAME
+            meshes.append(ob)
+    if not meshes:
+        raise JobError(gltf, "no mesh has a second UV set (TEXCOORD_1) to bake a lightmap into")
+    return sorted(meshes, key=lambda o: o.name)
+
+
+def _target_image(meshes, size: int):
+    image = bpy.data.images.new(IMAGE, size, size, float_buffer=True, alpha=False)
+    image.colorspace_settings.name = "Non-Color"
+    for mat in {m for ob in meshes for m in ob.data.materials if m is not None}:
+        mat.use_nodes = True
+        node = mat.node_tree.nodes.new("ShaderNodeTexImage")
+        node.image = image
+        mat.node_tree.nodes.active = node  # Cycles bakes into the active image node
+    return image
+
+
+def _configure(scene, job: dict) -> None:
+    scene.render.engine = "CYCLES"
+    c = scene.cycles
+    c.device, c.samples, c.use_adaptive_sampling = "CPU", int(job["samples"]), False
+    c.seed, c.use_animated_seed, c.use_denoising = int(job["seed"]), False, False
+    c.sample_clamp_direct = c.sample_clamp_indirect = 0.0
+    c.max_bounces, c.diffuse_bounces, c.glossy_bounces = 12, 4, 4
+    c.transmission_bounces, c.transparent_max_bounces = 12, 8
+    if job.get("threads"):
+        scene.render.threads_mode, scene.render.threads = "FIXED", int(job["threads"])
+    bake = scene.render.bake
+    bake.margin, bake.margin_type = int(job["margin"]), "EXTEND"  # dilate across chart borders
+    bake.target = "IMAGE_TEXTURES"
+
+
+def _bake(scene, meshes, image, pass_filter: set[str], path: str) -> None:
+    bpy.ops.object.select_all(action="DESELECT")
+    for ob in meshes:
+        ob.select_set(True)
+    bpy.context.view_layer.objects.active = meshes[0]
+    bpy.ops.object.bake(type="DIFFUSE", pass_filter=pass_filter, uv_layer=UV_NAME, use_clear=True)
+    pixels = np.empty(image.size[0] * image.size[1] * 4, np.float32)
+    image.pixels.foreach_get(pixels)
+    np.save(path, pixels.reshape(image.size[1], image.size[0], 4)[:, :, :3])
+
+
+def run(job: dict) -> dict:
+    scene = open_blend(job["blend"])
+    settings = resolve_sky(scene, job)
+    scene.world = build_world(settings, job["sun"], False, int(job["world_map"]))
+    meshes = _replace_geometry(scene, job["gltf"])
+    if job["sea"] is not None:
+        add_sea(scene.collection, job["sea"], (0.0, 0.0))
+    _configure(scene, job)
+    image = _target_image(meshes, int(job["size"]))
+    lights = [ob for ob in scene.objects if ob.type == "LIGHT"]
+    _bake(scene, meshes, image, {"INDIRECT"}, job["out"]["indirect"])
+    report(f"lightmap: indirect pass over {len(meshes)} meshes, {image.size[0]}² texels")
+    for ob in lights:  # the runtime's own direct light: not in the direct pass
+        ob.hide_render = True
+    _bake(scene, meshes, image, {"DIRECT"}, job["out"]["direct"])
+    report(f"lightmap: direct sky and emission pass ({len(lights)} lights hidden)")
+    return {"meshes": [ob.name for ob in meshes], "lights_hidden": [ob.name for ob in lights]}
+
+
+if __name__ == "__main__":
+    main(run)
