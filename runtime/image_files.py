@@ -49,10 +49,13 @@ def read_exr(
             raise BakedSetError(path, f"{what} has {c} channels, want {channels}")
         _check_size(path, what, w, h, 4 * c)
         pixels = image.read_image(format=oiio.FLOAT)
+        # Taken from the reader itself: an error left on it is printed when it is destroyed.
+        problem = image.geterror() if pixels is None else ""
     finally:
         image.close()
     if pixels is None:
-        raise BakedSetError(path, f"{what} cannot be decoded ({oiio.geterror()})")
+        problem = " ".join((problem or oiio.geterror()).split())
+        raise BakedSetError(path, f"{what} cannot be decoded ({problem})")
     pixels = np.asarray(pixels, np.float32).reshape(h, w, c)
     if not np.isfinite(pixels).all():
         raise BakedSetError(path, f"{what} holds NaN or infinite values")

@@ -16,13 +16,9 @@ percentile within 0.5%; the sphere's largest difference is 0.
 
 from __future__ import annotations
 
-import hashlib
-import json
-
 import numpy as np
 import pytest
 
-from bake.formats.exr import write_exr
 from runtime.bakeset import BakedSet
 from runtime.frame import Settings
 from runtime.headless import OffscreenOutput, render_image
@@ -30,44 +26,18 @@ from runtime.renderer import Renderer, camera_from_preset
 from runtime.scene import Scene
 
 from . import analytic_environment as env
+from . import lightmap_scene, shading_scene
 from . import shading_reference as ref
-from . import shading_scene
+from .lightmap_scene import LIGHTMAP_SIZE, lightmap_radiance
 
 SIZE = (192, 144)
-LIGHTMAP_SIZE = 32
 REGION_TOLERANCE = 0.012
 PIXEL_TOLERANCE = 0.03
 
 
-def lightmap_radiance(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """E / pi of the fixture lightmap at (u, v): linear in both, different per channel."""
-    return np.stack([0.4 + 1.6 * u, 0.3 + 1.2 * v, 1.0 + 0.0 * u], -1)
-
-
 @pytest.fixture(scope="module")
 def baked(tmp_path_factory):
-    root = shading_scene.build(tmp_path_factory.mktemp("lightmap") / "shading")
-    gltf = json.loads((root / "scene.gltf").read_text())
-    plane = next(
-        p for m in gltf["meshes"] for p in m["primitives"] if "TEXCOORD_0" in p["attributes"]
-    )
-    plane["attributes"]["TEXCOORD_1"] = plane["attributes"]["TEXCOORD_0"]
-    (root / "scene.gltf").write_text(json.dumps(gltf))
-    n = LIGHTMAP_SIZE
-    centres = (np.arange(n) + 0.5) / n
-    u, v = np.meshgrid(centres, centres)  # row r holds v = (r + 0.5) / n: top row is v = 0
-    write_exr(root / "lightmap/lightmap.exr", lightmap_radiance(u, v).astype(np.float32))
-    manifest = json.loads((root / "manifest.json").read_text())
-    for rel in ("scene.gltf", "lightmap/lightmap.exr"):
-        manifest["files"][rel] = hashlib.sha256((root / rel).read_bytes()).hexdigest()
-    manifest["steps"]["lightmap"] = {
-        "key": "fixture",
-        "options": {},
-        "files": ["lightmap/lightmap.exr"],
-        "data": {"map": "lightmap/lightmap.exr", "size": [n, n], "texcoord": 1},
-    }
-    (root / "manifest.json").write_text(json.dumps(manifest))
-    return root
+    return lightmap_scene.build(tmp_path_factory.mktemp("lightmap") / "shading")
 
 
 def _render(ctx, root, lightmap: bool):

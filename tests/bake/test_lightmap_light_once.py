@@ -1,0 +1,68 @@
+"""Light counted once in the lightmap, checked against Cycles' own sky render.
+
+A lone upward-facing plane (tests/fixtures/build_lightmap_scene.py) has nothing to bounce light
+from, so its lightmap must hold exactly the sky's direct diffuse light and nothing of the sun,
+which the runtime adds itself:
+- sun only (sky strength 0): every lightmap texel is near zero (the sun's E / pi on the plane
+  would be 3 sin(30 deg) / pi = 0.48);
+- sun and sky: the mean over the plane's texels equals the sky's E / pi on an upward normal,
+  integrated in numpy from step `sky`'s Cycles panorama (env/sky.exr: cosine-weighted over the
+  upper hemisphere, every pixel's solid angle), the term the runtime's probes would add.
+Measured: sun only max 0.0 (limit 0.005); with the sky 0.0%-2% from the panorama's integral
+(limit 5%: Monte Carlo noise at preview samples, the panorama's 256x128 resolution).
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from runtime.image_files import read_exr
+
+from .scenes import bake, build_blend
+
+pytestmark = pytest.mark.slow
+STEPS = ("markers", "scene", "sky", "lightmap")
+SUN_ONLY_LIMIT = 0.005
+SKY_TOLERANCE = 0.05
+
+
+def _baked(tmp_path, *flags: str):
+    blend = build_blend("build_lightmap_scene", tmp_path / "plane.blend", *flags)
+    bake(blend, tmp_path / "baked", steps=STEPS)
+    root = tmp_path / "baked" / "plane"
+    manifest = json.loads((root / "manifest.json").read_text())
+    lightmap = read_exr(root / "lightmap/lightmap.exr", "lightmap", channels=3)[..., :3]
+    return root, manifest, lightmap
+
+
+def _covered(lightmap: np.ndarray) -> np.ndarray:
+    """The plane's texels: the bake writes every texel a triangle covers or its margin reaches."""
+    return lightmap.sum(-1) > 0
+
+
+def sky_irradiance_over_pi_up(pano: np.ndarray) -> np.ndarray:
+    """E / pi on a +Y (glTF up) normal from an equirectangular panorama (top row straight up,
+    v = acos(y) / pi): sum of L cos(theta) d(omega) over the upper hemisphere, over pi."""
+    h, w = pano.shape[:2]
+    theta = (np.arange(h) + 0.5) / h * np.pi  # from +Y
+    d_omega = (np.pi / h) * (2 * np.pi / w) * np.sin(theta)
+    weight = np.clip(np.cos(theta), 0.0, None) * d_omega
+    return (pano[..., :3] * weight[:, None, None]).sum(axis=(0, 1)) / np.pi
+
+
+def test_sun_alone_leaves_the_lightmap_dark(tmp_path):
+    _, _, lightmap = _baked(tmp_path, "--no-sky")
+    assert lightmap.max() <= SUN_ONLY_LIMIT, f"lightmap holds {lightmap.max():.4f} of the sun"
+
+
+def test_sky_light_equals_the_skys_direct_term(tmp_path):
+    root, manifest, lightmap = _baked(tmp_path)
+    pano = read_exr(root / manifest["steps"]["sky"]["data"]["file"], "sky", channels=3)
+    want = sky_irradiance_over_pi_up(pano)
+    texels = lightmap[_covered(lightmap)]
+    assert len(texels) > 100
+    got = texels.mean(0)
+    assert np.all(np.abs(got - want) <= SKY_TOLERANCE * want), f"lightmap {got}, sky {want}"
