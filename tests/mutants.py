@@ -36,6 +36,10 @@ BLENDER_CHILD = "tests/bake/test_blender_child.py"
 HOSTILE_CUBES = "tests/runtime/test_hostile_cubemaps.py"
 HOSTILE_IMAGES = "tests/runtime/test_hostile_images.py"
 CONTAINMENT = "tests/runtime/test_containment.py"
+LIGHTMAP_SHADING = "tests/runtime/test_lightmap_shading.py"
+LIGHTMAP_LOADING = "tests/runtime/test_lightmap_loading.py"
+LIGHTMAP_ONCE = "tests/bake/test_lightmap_light_once.py"
+LIGHTMAP_ATLAS = "tests/bake/test_lightmap_atlas.py"
 
 
 @dataclass(frozen=True)
@@ -322,6 +326,69 @@ MUTANTS = (
         '        scale = getattr(info, "scale", None)\n        if scale is None:',
         '        scale = getattr(info, "scale", None) or None\n        if not scale:',
         (TEXTURE_SCALE,),
+    ),
+    Mutant(
+        "lightmap-plus-probe-diffuse",
+        "runtime/shaders/pbr.glsl",
+        "u_has_lightmap ? 0.0 : 1.0);",
+        "1.0);",
+        (LIGHTMAP_SHADING,),
+    ),
+    Mutant(
+        "lightmap-times-ao",
+        "runtime/shaders/pbr.glsl",
+        "texture(lightmap_tex, v_lightmap_uv).rgb);",
+        "ao * texture(lightmap_tex, v_lightmap_uv).rgb);",
+        (LIGHTMAP_SHADING,),
+    ),
+    Mutant(
+        "lightmap-rows-flipped",
+        "runtime/lightmap.py",
+        "np.ascontiguousarray(pixels, np.float32)",
+        "np.ascontiguousarray(pixels[::-1], np.float32)",
+        (LIGHTMAP_SHADING,),
+    ),
+    Mutant(
+        "lightmap-without-energy-split",
+        "runtime/shaders/ibl.glsl",
+        "return ibl_diffuse_albedo(base_color, metallic, f0 * ab.x + ab.y) * lightmap;",
+        "return (1.0 - metallic) * base_color * lightmap;",
+        (LIGHTMAP_SHADING,),
+    ),
+    Mutant(
+        "lightmap-negative-accepted",
+        "runtime/lightmap.py",
+        "if (pixels < 0.0).any():",
+        "if False:",
+        (LIGHTMAP_LOADING,),
+    ),
+    Mutant(
+        "lightmap-size-unchecked",
+        "runtime/lightmap.py",
+        'read_exr(path, "lightmap", size=tuple(size), channels=3)',
+        'read_exr(path, "lightmap", channels=3)',
+        (LIGHTMAP_LOADING,),
+    ),
+    Mutant(
+        "lightmap-bakes-the-sun",
+        "blender_scripts/bake_lightmap.py",
+        "        ob.hide_render = True",
+        "        ob.hide_render = False",
+        (LIGHTMAP_ONCE,),
+    ),
+    Mutant(
+        "lightmap-without-direct-sky",
+        "bake/steps/lightmap.py",
+        "    light = indirect + direct\n",
+        "    light = indirect\n",
+        (LIGHTMAP_ONCE,),
+    ),
+    Mutant(
+        "lightmap-density-ignored",
+        "bake/uv_layout.py",
+        "        options.texels_per_unit = density\n",
+        "        options.texels_per_unit = 0.0\n",
+        (LIGHTMAP_ATLAS,),
     ),
 )
 

@@ -6,12 +6,13 @@ Here one Blender child (blender_scripts/bake_lightmap.py) bakes into that atlas,
 glTF's geometry and materials under the .blend's lights and the physical sky of step `sky`:
   INDIRECT diffuse in the full scene + DIRECT diffuse with the sun lamp and lamps hidden,
 i.e. everything but the direct sun and lamp light that the runtime adds itself (light counted
-once, docs in the README's design notes). Cycles' bake margin dilates each chart outward, so
-bilinear taps at chart borders read the chart's own light.
+once, docs in the README's design notes).
 
-Denoising: OpenImageDenoise runs inside Cycles on rendered frames only (no Python access to it in
-bpy), so the bake takes enough samples per texel for its small atlas instead, and the parent
-removes the remaining fireflies (single texels far above their 3x3 neighbourhood's median).
+Then, in the parent: every texel no chart covers takes its nearest covered texel's value (the
+scene step's exact Euclidean fill), which dilates each chart across its border so bilinear taps
+there read the chart's own light, and keeps the denoiser from seeing black gaps; then
+OpenImageDenoise's lightmap filter (RT_LIGHTMAP, HDR; pyoidn: Cycles runs its OIDN on rendered
+frames only, bpy has no call for a baked image) removes the Monte Carlo noise.
 
 Writes lightmap/lightmap.exr: float32 RGB, E / pi (W m^-2 sr^-1 per unit albedo: what a white
 Lambertian surface reflects, the unit of the probes' SH9), top image row at v = 0 of TEXCOORD_1
@@ -26,13 +27,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy import ndimage
+import pyoidn
 
 from ..blender import SCRIPTS, run_blender_script
 from ..errors import BakeError
 from ..formats.exr import write_exr
 from ..pipeline import StepContext
 from . import sky as sky_step
+from .scene import pad
 
 log = logging.getLogger(__name__)
 
@@ -46,13 +48,13 @@ SOURCES = (
     Path(sky_step.__file__),
 )
 MAP = "lightmap/lightmap.exr"
-_FIREFLY = 4.0  # a texel this many times its neighbourhood's median (plus a floor) is clamped
 
 
 @dataclass(frozen=True)
 class Options:
     samples: int = 256  # Cycles samples per texel, per pass
-    margin: int = 4  # texels each chart is dilated by (Cycles bake margin, EXTEND)
+    margin: int = 2  # texels Cycles' bake extends each chart by (the fill below does the rest)
+    denoise: bool = True  # OpenImageDenoise, lightmap filter
     seed: int = 1
     world_map: int = 256  # importance-map size for the world (a smooth sky, no disc)
     sky: sky_step.SkyModel = sky_step.SkyModel()
@@ -60,16 +62,23 @@ class Options:
     threads: int = 0  # 0: Cycles picks
 
 
-PROFILES = {"preview": Options(samples=64, margin=2), "final": Options()}
+PROFILES = {"preview": Options(samples=32), "final": Options()}
 
 
-def remove_fireflies(image: np.ndarray) -> tuple[np.ndarray, int]:
-    """Clamp texels far brighter than the median of their 3x3 neighbourhood to that median
-    (per channel): the rare path Cycles finds at low sample counts, not a feature of the map."""
-    median = ndimage.median_filter(image, size=(3, 3, 1), mode="nearest")
-    floor = 1e-3 + 0.01 * float(np.median(image))
-    hot = image > _FIREFLY * median + floor
-    return np.where(hot, median, image), int(hot.any(axis=2).sum())
+def dilate_and_denoise(light: np.ndarray, denoise: bool) -> tuple[np.ndarray, float]:
+    """Fill the texels no chart covers (exactly 0: the bake clears them) from the nearest
+    covered texel, then denoise; returns the map and the fraction of texels covered."""
+    covered = light.sum(axis=2) > 0.0
+    if not covered.any():
+        return light, 0.0
+    light = pad(light, covered)
+    if denoise:
+        light = pyoidn.denoise(
+            np.ascontiguousarray(light, np.float32),
+            hdr=True,
+            filter_type=pyoidn.OIDN_FILTER_TYPE_RT_LIGHTMAP,
+        )
+    return np.maximum(light, 0.0).astype(np.float32), float(covered.mean())
 
 
 def run(ctx: StepContext, options: Options) -> dict:
@@ -101,14 +110,14 @@ def run(ctx: StepContext, options: Options) -> dict:
     light = indirect + direct
     if light.shape != (size, size, 3) or not np.isfinite(light).all():
         raise BakeError(ctx.blend, f"the lightmap bake gave {light.shape} or non-finite texels")
-    light, hot = remove_fireflies(np.maximum(light, 0.0))
+    light, covered = dilate_and_denoise(np.maximum(light, 0.0), options.denoise)
     write_exr(ctx.out_dir / MAP, light[::-1])  # Blender's rows go bottom up; files top down
     log.info(
-        "lightmap: %d² texels at %g texels/m, %d samples, %d fireflies clamped, mean %.4g",
+        "lightmap: %d² texels at %g texels/m (%.0f%% covered), %d samples, mean %.4g",
         size,
         atlas["texels_per_metre"],
+        100 * covered,
         options.samples,
-        hot,
         float(light.mean()),
     )
     ctx.progress(1.0)
@@ -121,5 +130,6 @@ def run(ctx: StepContext, options: Options) -> dict:
         "encoding": "float32 RGB E/pi per unit albedo; top image row at TEXCOORD_1 v = 0",
         "holds": "indirect diffuse of sun, sky, lamps, emission + direct sky and emission",
         "meshes": result["meshes"],
-        "fireflies_clamped": hot,
+        "denoised": options.denoise,
+        "covered": covered,
     }
