@@ -356,6 +356,13 @@ MUTANTS = (
         (LIGHTMAP_SHADING,),
     ),
     Mutant(
+        "lightmap-never-bound",
+        "runtime/passes/pbr.py",
+        'p["u_has_lightmap"] = lightmap is not None and prim.has_lightmap_uvs',
+        'p["u_has_lightmap"] = False',
+        (LIGHTMAP_SHADING,),
+    ),
+    Mutant(
         "lightmap-negative-accepted",
         "runtime/lightmap.py",
         "if (pixels < 0.0).any():",

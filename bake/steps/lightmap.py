@@ -52,7 +52,7 @@ MAP = "lightmap/lightmap.exr"
 
 @dataclass(frozen=True)
 class Options:
-    samples: int = 256  # Cycles samples per texel, per pass
+    samples: int = 128  # Cycles samples per texel, per pass
     margin: int = 2  # texels Cycles' bake extends each chart by (the fill below does the rest)
     denoise: bool = True  # OpenImageDenoise, lightmap filter
     seed: int = 1

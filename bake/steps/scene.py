@@ -59,7 +59,7 @@ class Options:
     threads: int = 2  # Cycles CPU threads
     # The lightmap atlas (TEXCOORD_1, baked by step `lightmap`): one xatlas atlas for the whole
     # scene at this density in texels per metre of surface; 0: no lightmap UVs.
-    lightmap_texels_per_metre: float = 32.0
+    lightmap_texels_per_metre: float = 16.0
     lightmap_padding: int = 2  # texels between charts (the lightmap bake dilates into them)
 
 

@@ -5,11 +5,12 @@ tube shade, an emissive panel, the room's corners. The whole pipeline bakes it (
 profile) and bake/fidelity.py compares the viewer at 160x90 with Cycles (32 samples,
 OpenImageDenoise, Khronos PBR Neutral on both sides) by mean FLIP (LDR).
 
-Measured on Mesa llvmpipe: 0.357 with every effect on; 0.418 with the lamp's shadow cube
+Measured on Mesa llvmpipe: 0.240 with every effect on; 0.357 with the lightmap switched off
+(the probe's SH9 then carries all diffuse indirect light: the bright patch's bounce and the
+lamp's light off the ceiling land in the wrong places) and 0.396 with the lamp's shadow cube
 switched off (its light then leaks through the shade's wall onto walls and floor). The limit
-0.38 sits between them. The remaining error is diffuse indirect light that one SH9 probe
-cannot place (the bright patch's bounce, the lamp's bounce off the ceiling) and the window,
-where the viewer's FFT ocean stands in for the flat sea plane.
+0.30 sits between them. What remains is the preview lightmap's noise and 10 cm texels on the
+walls, and the window, where the viewer's FFT ocean stands in for the flat sea plane.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from runtime.frame import Settings
 from tests.bake.scenes import build_blend
 
 pytestmark = pytest.mark.slow
-FLIP_LIMIT = 0.38
+FLIP_LIMIT = 0.30
 OPTIONS = Options(size=(160, 90), samples=32)
 
 
@@ -45,6 +46,12 @@ def test_fails_without_lamp_shadows(room):
     baked, blend, out = room
     (result,) = run_fidelity(baked, blend, out, OPTIONS, Settings(lamp_shadows=False))
     assert result.flip > FLIP_LIMIT, f"mean FLIP {result.flip:.3f} without lamp shadows"
+
+
+def test_fails_without_lightmap(room):
+    baked, blend, out = room
+    (result,) = run_fidelity(baked, blend, out, OPTIONS, Settings(lightmap=False))
+    assert result.flip > FLIP_LIMIT, f"mean FLIP {result.flip:.3f} without the lightmap"
 
 
 def test_no_sky_light_on_the_probe_box_boundary(room):
