@@ -8,8 +8,9 @@ which the runtime adds itself:
 - sun and sky: the mean over the plane's texels equals the sky's E / pi on an upward normal,
   integrated in numpy from step `sky`'s Cycles panorama (env/sky.exr: cosine-weighted over the
   upper hemisphere, every pixel's solid angle), the term the runtime's probes would add.
-Measured: sun only max 0.0 (limit 0.005); with the sky 0.0%-2% from the panorama's integral
-(limit 5%: Monte Carlo noise at preview samples, the panorama's 256x128 resolution).
+Measured: sun only, every texel 0.0 (limit 0.005); with the sky, the three channels within 0.01%,
+0.16% and 0.09% of the panorama's integral (limit 2%: Monte Carlo noise at preview samples and
+the panorama's 256x128 resolution). Each case bakes in about 5 s.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from .scenes import bake, build_blend
 pytestmark = pytest.mark.slow
 STEPS = ("markers", "scene", "sky", "lightmap")
 SUN_ONLY_LIMIT = 0.005
-SKY_TOLERANCE = 0.05
+SKY_TOLERANCE = 0.02
 
 
 def _baked(tmp_path, *flags: str):
