@@ -15,6 +15,7 @@ import moderngl
 import numpy as np
 
 from .bakeset import BakedSet, BakedSetError
+from .contract import LightmapData
 from .image_files import read_exr
 
 log = logging.getLogger(__name__)
@@ -23,23 +24,20 @@ UNIT = 18  # above the lamp shadow cubes (runtime/lamp_shadows.py: 10..17)
 
 
 def load_lightmap(ctx: moderngl.Context, bakeset: BakedSet) -> moderngl.Texture | None:
-    if not bakeset.has_step("lightmap"):
+    if not bakeset.has_step(LightmapData.STEP):
         return None
-    data = bakeset.step("lightmap")
-    if not data.get("map"):
+    data = bakeset.read_any(LightmapData.STEP)
+    if not isinstance(data, LightmapData):  # the step had no atlas to bake into
         return None
-    path = bakeset.path(data["map"])  # a listed file that is absent or altered raises here
-    size = data.get("size")
-    if not (isinstance(size, list) and len(size) == 2 and all(isinstance(v, int) for v in size)):
-        raise BakedSetError(bakeset.root / "manifest.json", f"lightmap step: bad size {size!r}")
-    pixels = read_exr(path, "lightmap", size=tuple(size), channels=3)[:, :, :3]
+    path = bakeset.path(data.file)  # a listed file that is absent or altered raises here
+    size = tuple(data.size)
+    pixels = read_exr(path, "lightmap", size=size, channels=3)[:, :, :3]
     if (pixels < 0.0).any():
         raise BakedSetError(path, "lightmap holds negative light")
     # Top image row is TEXCOORD_1 v = 0 and GL samples t = 0 at the first row: upload as is.
-    tex = ctx.texture(
-        tuple(size), 3, np.ascontiguousarray(pixels, np.float32).tobytes(), dtype="f4"
-    )
-    tex.filter = (moderngl.LINEAR, moderngl.LINEAR)  # no mips: the bake dilated one level only
+    data_bytes = np.ascontiguousarray(pixels, np.float32).tobytes()
+    tex = ctx.texture(size, 3, data_bytes, dtype="f4")
+    tex.filter = (moderngl.LINEAR, moderngl.LINEAR)  # no mips: the fill covers one level only
     tex.repeat_x = tex.repeat_y = False
-    log.debug("lightmap %s: %dx%d", data["map"], *size)
+    log.debug("lightmap %s: %dx%d", data.file, *size)
     return tex

@@ -40,6 +40,9 @@ LIGHTMAP_SHADING = "tests/runtime/test_lightmap_shading.py"
 LIGHTMAP_LOADING = "tests/runtime/test_lightmap_loading.py"
 LIGHTMAP_ONCE = "tests/bake/test_lightmap_light_once.py"
 LIGHTMAP_ATLAS = "tests/bake/test_lightmap_atlas.py"
+CUBE_FACE = "tests/runtime/test_cube_face.py"
+LAMP_CUBES = "tests/bake/test_lamp_cubes.py"
+FIXTURE_ROOM = "tests/e2e/test_fixture_room_fidelity.py"
 
 
 @dataclass(frozen=True)
@@ -328,6 +331,27 @@ MUTANTS = (
         (TEXTURE_SCALE,),
     ),
     Mutant(
+        "cube-face-x-flipped",
+        "runtime/shaders/cube_face.glsl",
+        "sc = r.x >= 0.0 ? -r.z : r.z;",
+        "sc = r.x >= 0.0 ? r.z : -r.z;",
+        (CUBE_FACE,),
+    ),
+    Mutant(
+        "lamp-shadows-ignored",
+        "runtime/shaders/lamp_shadow.glsl",
+        "    if (layer < 0) return 1.0;",
+        "    return 1.0;",
+        (FIXTURE_ROOM,),
+    ),
+    Mutant(
+        "lamp-cube-inner-surfaces-cast",
+        "runtime/shaders/lamp_depth.glsl",
+        "    if (d < u_lamp_radius) discard;",
+        "",
+        (LAMP_CUBES,),
+    ),
+    Mutant(
         "lightmap-plus-probe-diffuse",
         "runtime/shaders/pbr.glsl",
         "u_has_lightmap ? 0.0 : 1.0);",
@@ -372,7 +396,7 @@ MUTANTS = (
     Mutant(
         "lightmap-size-unchecked",
         "runtime/lightmap.py",
-        'read_exr(path, "lightmap", size=tuple(size), channels=3)',
+        'read_exr(path, "lightmap", size=size, channels=3)',
         'read_exr(path, "lightmap", channels=3)',
         (LIGHTMAP_LOADING,),
     ),
@@ -392,7 +416,7 @@ MUTANTS = (
     ),
     Mutant(
         "lightmap-density-ignored",
-        "bake/uv_layout.py",
+        "blender_scripts/uv_layout.py",
         "        options.texels_per_unit = density\n",
         "        options.texels_per_unit = 0.0\n",
         (LIGHTMAP_ATLAS,),

@@ -29,7 +29,9 @@ from pathlib import Path
 import numpy as np
 import pyoidn
 
-from ..blender import SCRIPTS, run_blender_script
+from runtime.contract import LightmapData, NoLightmapData, SceneData, SkyData
+
+from ..blender import run_blender_script
 from ..errors import BakeError
 from ..formats.exr import write_exr
 from ..pipeline import StepContext
@@ -41,13 +43,7 @@ log = logging.getLogger(__name__)
 NAME = "lightmap"
 DEPENDS: tuple[str, ...] = ("markers", "scene", "sky")
 READS_BLEND = True  # the lights and the world come from the .blend
-SOURCES = (
-    SCRIPTS / "bake_lightmap.py",
-    SCRIPTS / "render_environment.py",
-    SCRIPTS / "job.py",
-    Path(sky_step.__file__),
-)
-MAP = "lightmap/lightmap.exr"
+MAP = LightmapData.FILE
 
 
 @dataclass(frozen=True)
@@ -81,21 +77,21 @@ def dilate_and_denoise(light: np.ndarray, denoise: bool) -> tuple[np.ndarray, fl
     return np.maximum(light, 0.0).astype(np.float32), float(covered.mean())
 
 
-def run(ctx: StepContext, options: Options) -> dict:
+def run(ctx: StepContext, options: Options) -> LightmapData | NoLightmapData:
     scene = ctx.deps["scene"]
-    atlas = scene.data.get("lightmap_atlas")
-    if not atlas:
+    scene_data = scene.read(SceneData)
+    atlas = scene_data.lightmap_atlas
+    if atlas is None:
         log.info("lightmap: the scene step laid out no lightmap atlas")
-        return {"map": None}
-    size = int(atlas["size"])
-    sky = ctx.deps["sky"].data
+        return NoLightmapData(file=None, reason="the scene step laid out no lightmap atlas")
+    size = int(atlas.size)
     job = sky_step.base_job(ctx, "lightmap", options.sky, options.sea)
     # The sky step has resolved the sky's strength already (measured when the world gives none).
-    job["sky_defaults"]["strength"] = sky.get("sky_strength")
+    job["sky_defaults"]["strength"] = ctx.deps["sky"].read(SkyData).sky_strength
     with tempfile.TemporaryDirectory(prefix="seacabin-lightmap-") as tmp:
         out = {"indirect": f"{tmp}/indirect.npy", "direct": f"{tmp}/direct.npy"}
         job.update(
-            gltf=str(scene.path(scene.data.get("gltf", "scene.gltf"))),
+            gltf=str(scene.path(scene_data.gltf)),
             size=size,
             samples=options.samples,
             margin=options.margin,
@@ -115,21 +111,21 @@ def run(ctx: StepContext, options: Options) -> dict:
     log.info(
         "lightmap: %d² texels at %g texels/m (%.0f%% covered), %d samples, mean %.4g",
         size,
-        atlas["texels_per_metre"],
+        atlas.texels_per_metre,
         100 * covered,
         options.samples,
         float(light.mean()),
     )
     ctx.progress(1.0)
-    return {
-        "map": MAP,
-        "size": [size, size],
-        "texcoord": 1,
-        "texels_per_metre": atlas["texels_per_metre"],
-        "samples": options.samples,
-        "encoding": "float32 RGB E/pi per unit albedo; top image row at TEXCOORD_1 v = 0",
-        "holds": "indirect diffuse of sun, sky, lamps, emission + direct sky and emission",
-        "meshes": result["meshes"],
-        "denoised": options.denoise,
-        "covered": covered,
-    }
+    return LightmapData(
+        file=MAP,
+        size=(size, size),
+        texcoord=1,
+        texels_per_metre=atlas.texels_per_metre,
+        samples=options.samples,
+        denoised=options.denoise,
+        covered=covered,
+        encoding="float32 RGB E/pi per unit albedo; top image row at TEXCOORD_1 v = 0",
+        holds="indirect diffuse of sun, sky, lamps, emission + direct sky and emission",
+        meshes=tuple(result["meshes"]),
+    )

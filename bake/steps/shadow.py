@@ -28,9 +28,9 @@ from pathlib import Path
 import moderngl
 import numpy as np
 
-from runtime import gltf_model
+from runtime.contract import Box, LampShadow, SceneData, ShadowBias, ShadowData
 from runtime.gl import check_gl_error, create_headless_context
-from runtime.glsl import SHADER_DIR, ProgramCache
+from runtime.glsl import ProgramCache
 from runtime.gltf_model import GltfError, Model, load_model
 from runtime.mathutil import gl_bytes, orthographic
 
@@ -44,13 +44,7 @@ log = logging.getLogger(__name__)
 NAME = "shadow"
 DEPENDS: tuple[str, ...] = ("markers", "scene")
 READS_BLEND = False
-SOURCES = (  # the loader shapes the maps
-    SHADER_DIR / "shadow_depth.glsl",
-    SHADER_DIR / "lamp_depth.glsl",
-    Path(gltf_model.__file__),
-    Path(__file__).parent.parent / "lamp_cubes.py",
-)
-MAP = "shadow/sun_depth.exr"
+MAP = ShadowData.MAP
 _ROTATION_STEPS = 180  # light roll angles tried over [0, 90) degrees (0.5 degree apart)
 
 
@@ -201,18 +195,22 @@ def write_depth_exr(path: Path, depth: np.ndarray) -> None:
     write_exr(path, depth[::-1, :, None], channel_names=("Z",))
 
 
-def _matrix(m: np.ndarray) -> list[list[float]]:
-    return [[float(v) for v in row] for row in m]
+def _matrix(m: np.ndarray) -> tuple[tuple[float, ...], ...]:
+    return tuple(tuple(float(v) for v in row) for row in m)
 
 
-def run(ctx: StepContext, options: Options) -> dict:
+def _vector(v) -> tuple[float, ...]:
+    return tuple(float(x) for x in v)
+
+
+def run(ctx: StepContext, options: Options) -> ShadowData:
     markers = ctx.deps["markers"].data
     scene = ctx.deps["scene"]
-    gltf = scene.path(scene.data.get("gltf", "scene.gltf"))
+    gltf = scene.path(scene.read(SceneData).gltf)
     try:
         model = load_model(gltf)
     except GltfError as exc:
-        raise BakeError(gltf, str(exc).split(": ", 1)[-1]) from None
+        raise BakeError(gltf, exc.problem) from None
     sun = markers.get("sun")
     if not sun or not np.any(sun.get("direction", ())):
         raise BakeError(ctx.blend, "markers have no sun direction")
@@ -236,39 +234,36 @@ def run(ctx: StepContext, options: Options) -> dict:
         1000 * max(texel_xy),
         frustum.far - frustum.near,
     )
-    return {
-        "map": MAP,
-        "size": [options.size, options.size],
-        "encoding": "float32 NDC depth*0.5+0.5 (linear), 1.0 where empty; top image row is v=1",
-        "matrix_layout": "row-major, applied as M @ v (column vectors)",
-        "view": _matrix(frustum.view),
-        "proj": _matrix(frustum.proj),
-        "view_proj": _matrix(frustum.view_proj),
-        "eye": [float(v) for v in frustum.eye],
-        "sun_direction": [float(v) for v in frustum.view[2, :3]],
-        "sun_angle": float(sun.get("angle", 0.0)),
-        "near": frustum.near,
-        "far": frustum.far,
-        "depth_range": frustum.far - frustum.near,
-        "extent": list(frustum.extent),
-        "texel_size": max(texel_xy),
-        "texel_size_xy": texel_xy,
-        "receiver_box": {
-            "min": list(map(float, frustum.receiver_box[0])),
-            "max": list(map(float, frustum.receiver_box[1])),
-        },
-        "bias": {
-            "unit": "texels of texel_size metres",
-            "constant": options.constant_bias,
-            "slope": options.slope_bias,
-            "normal_offset": options.normal_offset,
-        },
-        "pcf_radius": options.pcf_radius,
-        "lamps": lamps,
-    }
+    return ShadowData(
+        map=MAP,
+        size=(options.size, options.size),
+        encoding="float32 NDC depth*0.5+0.5 (linear), 1.0 where empty; top image row is v=1",
+        matrix_layout="row-major, applied as M @ v (column vectors)",
+        view=_matrix(frustum.view),
+        proj=_matrix(frustum.proj),
+        view_proj=_matrix(frustum.view_proj),
+        eye=_vector(frustum.eye),
+        sun_direction=_vector(frustum.view[2, :3]),
+        sun_angle=float(sun.get("angle", 0.0)),
+        near=frustum.near,
+        far=frustum.far,
+        depth_range=frustum.far - frustum.near,
+        extent=frustum.extent,
+        texel_size=max(texel_xy),
+        texel_size_xy=tuple(texel_xy),
+        receiver_box=Box(_vector(frustum.receiver_box[0]), _vector(frustum.receiver_box[1])),
+        bias=ShadowBias(
+            unit="texels of texel_size metres",
+            constant=options.constant_bias,
+            slope=options.slope_bias,
+            normal_offset=options.normal_offset,
+        ),
+        pcf_radius=options.pcf_radius,
+        lamps=tuple(lamps),
+    )
 
 
-def _lamp_cubes(model: Model, options: Options, out_dir: Path) -> list[dict]:
+def _lamp_cubes(model: Model, options: Options, out_dir: Path) -> list[LampShadow]:
     """Write shadow/lamp_<i>.exr for each runtime lamp; the manifest entries."""
     lamps = [light for light in model.lights if light.type != "directional"][:MAX_LAMPS]
     n = options.lamp_cube_size
@@ -278,16 +273,16 @@ def _lamp_cubes(model: Model, options: Options, out_dir: Path) -> list[dict]:
         rel = f"shadow/lamp_{i}.exr"
         write_exr(out_dir / rel, cube[:, :, None], channel_names=("Z",))
         entries.append(
-            {
-                "name": lamp.name,
-                "type": lamp.type,
-                "map": rel,
-                "size": n,
-                "position": [float(v) for v in lamp.position],
-                "radius": options.lamp_radius,
-                "faces": "+X -X +Y -Y +Z -Z stacked top to bottom, rows in framebuffer order",
-                "encoding": f"float32 radial distance from the lamp (m), {EMPTY:g} where empty",
-            }
+            LampShadow(
+                name=lamp.name,
+                type=lamp.type,
+                map=rel,
+                size=n,
+                position=tuple(float(v) for v in lamp.position),
+                radius=options.lamp_radius,
+                faces="+X -X +Y -Y +Z -Z stacked top to bottom, rows in framebuffer order",
+                encoding=f"float32 radial distance from the lamp (m), {EMPTY:g} where empty",
+            )
         )
     log.info("shadow: %d lamp distance cubes of %d² per face", len(entries), n)
     return entries

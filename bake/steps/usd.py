@@ -36,6 +36,7 @@ import numpy as np
 from pxr import Gf, Sdf, Tf, Usd, UsdGeom, UsdLux, UsdShade, UsdValidation, Vt
 
 from runtime import gltf_model
+from runtime.contract import MarkersData, SceneData, UsdData
 from runtime.gltf_model import CameraNode, GltfError, Light, Material, TextureRef
 
 from ..errors import BakeError
@@ -46,8 +47,7 @@ log = logging.getLogger(__name__)
 NAME = "usd"
 DEPENDS: tuple[str, ...] = ("scene", "markers")
 READS_BLEND = False
-SOURCES = (Path(gltf_model.__file__),)
-FILE = "scene.usda"
+FILE = UsdData.FILE
 APERTURE_HEIGHT = 0.24  # tenths of a metre: a 24 mm-high film back
 
 
@@ -227,9 +227,9 @@ def validate_usd(path: Path, warnings: bool = False) -> list[str]:
     return [f"{e.GetIdentifier()}: {e.GetMessage()}" for e in errors if e.GetType() in kinds]
 
 
-def run(ctx: StepContext, options: Options) -> dict:
+def run(ctx: StepContext, options: Options) -> UsdData:
     scene = ctx.deps["scene"]
-    gltf = scene.path(scene.data.get("gltf", "scene.gltf"))
+    gltf = scene.path(scene.read(SceneData).gltf)
     with tempfile.TemporaryDirectory(prefix="seacabin-usd-") as tmp:
         # Lay the stage beside its textures, as in the baked set, so the check sees them.
         check_dir = Path(tmp)
@@ -238,12 +238,12 @@ def run(ctx: StepContext, options: Options) -> dict:
                 (check_dir / rel).parent.mkdir(parents=True, exist_ok=True)
                 os.symlink(scene.path(rel), check_dir / rel)
         try:
-            sun_angle = float(ctx.deps["markers"].data["sun"]["angle"])
+            sun_angle = ctx.deps["markers"].read(MarkersData).sun.angle
             info = write_usd(gltf, check_dir / FILE, sun_angle)
         except GltfError as exc:
-            raise BakeError(gltf, str(exc)) from None
+            raise BakeError(gltf, exc.problem) from None
         problems = validate_usd(check_dir / FILE)
         if problems:
             raise BakeError(ctx.out_dir / FILE, f"USD validation failed: {problems[0]}")
         shutil.copyfile(check_dir / FILE, ctx.out_dir / FILE)
-    return {"usd": FILE, **info}
+    return UsdData(usd=FILE, **info)

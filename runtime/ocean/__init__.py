@@ -15,6 +15,7 @@ import numpy as np
 
 from .. import image_files
 from ..bakeset import BakedSetError
+from ..contract import OceanData
 
 GRAVITY = 9.81
 
@@ -47,17 +48,14 @@ def read_exr(path: Path) -> np.ndarray:
     return image_files.read_exr(Path(path), "EXR")
 
 
-def load_spectrum(path: Path, data: dict) -> OceanSpectrum:
+def load_spectrum(path: Path, data: OceanData) -> OceanSpectrum:
     """The baked spectrum from `ocean/h0.exr` and the ocean step's manifest data.
 
     Raises BakedSetError (names the file, says `make bake`) when either does not fit.
     """
-    try:
-        n = int(data["n"])
-        patches = tuple(float(c["patch_size"]) for c in data["cascades"])
-    except (KeyError, TypeError, ValueError) as exc:
-        raise BakedSetError(path, f"the ocean step's manifest data lacks {exc}") from None
-    if not all(np.isfinite(p) and p > 0 for p in patches) or not 1 <= n <= 4096:
+    n = data.n
+    patches = tuple(c.patch_size for c in data.cascades)
+    if not all(p > 0 for p in patches) or not 1 <= n <= 4096:
         raise BakedSetError(path, f"the ocean step's n {n} or patch sizes {patches} are not usable")
     image = image_files.read_exr(Path(path), "h0 image", size=(n, n * len(patches)), channels=4)
     if image.shape != (n * len(patches), n, 4):
@@ -66,8 +64,8 @@ def load_spectrum(path: Path, data: dict) -> OceanSpectrum:
     return OceanSpectrum(
         h0=image.reshape(len(patches), n, n, 4),
         patch_sizes=patches,
-        choppiness=float(data.get("choppiness", 1.0)),
-        gravity=float(data.get("gravity", GRAVITY)),
+        choppiness=data.choppiness,
+        gravity=data.gravity,
     )
 
 
@@ -84,9 +82,3 @@ def field_texture(ctx, n: int, layers: int, components: int = 4):
     tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
     tex.build_mipmaps()
     return tex
-
-
-def software_renderer(ctx) -> bool:
-    """True on CPU rasterisers (llvmpipe, softpipe, SwiftShader)."""
-    name = str(ctx.info.get("GL_RENDERER", "")).lower()
-    return any(s in name for s in ("llvmpipe", "softpipe", "swiftshader"))

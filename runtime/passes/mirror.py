@@ -24,11 +24,12 @@ Output: linear HDR radiance in the target.
 from __future__ import annotations
 
 import logging
-from typing import TYPE_CHECKING
+from collections.abc import Callable
 
 import moderngl
 import numpy as np
 
+from ..contract import MirrorMarker
 from ..frame import Camera, Frame
 from ..gl_raw import (
     GL_ALWAYS,
@@ -37,13 +38,11 @@ from ..gl_raw import (
     GL_KEEP,
     GL_REPLACE,
     GL_STENCIL_TEST,
+    RawGL,
 )
 from ..glsl import ProgramCache
 from ..mathutil import gl_bytes
 from ..scene import Scene
-
-if TYPE_CHECKING:
-    from ..renderer import Renderer
 
 log = logging.getLogger(__name__)
 
@@ -79,10 +78,10 @@ def reflected_camera(camera: Camera, plane) -> Camera:
     return Camera(eye, camera.view @ r, camera.proj, camera.near, camera.far)
 
 
-def ordered_outline(mirror: dict) -> np.ndarray:
+def ordered_outline(mirror: MirrorMarker) -> np.ndarray:
     """The mirror's corners in order around its centre (the marker lists them unordered)."""
-    corners = np.asarray(mirror["corners"], np.float64)
-    n = np.asarray(mirror["normal"], np.float64)
+    corners = np.asarray(mirror.corners, np.float64)
+    n = np.asarray(mirror.normal, np.float64)
     center = corners.mean(axis=0)
     u = corners[np.argmax(np.linalg.norm(corners - center, axis=1))] - center
     u -= n * np.dot(u, n) / np.dot(n, n)
@@ -136,10 +135,19 @@ def screen_rect(outline: np.ndarray, view_proj: np.ndarray, size: tuple[int, int
 
 
 class MirrorPass:
+    name = "mirror"
+
     def __init__(
-        self, ctx: moderngl.Context, programs: ProgramCache, scene: Scene, renderer: Renderer
+        self,
+        ctx: moderngl.Context,
+        programs: ProgramCache,
+        scene: Scene,
+        draw_scene: Callable[[Frame], None],
+        raw: RawGL,
     ) -> None:
-        self.ctx, self.scene, self.renderer, self.raw = ctx, scene, renderer, renderer.raw
+        """`draw_scene` draws every scene pass for a frame (the reflected one, here); `raw`
+        reaches the GL calls moderngl lacks (stencil, clip distances)."""
+        self.ctx, self.scene, self.draw_scene, self.raw = ctx, scene, draw_scene, raw
         self.mask_program = programs.program("mirror_mask.glsl", "mirror_mask.glsl")
         self.clear_program = programs.program("mirror_clear.glsl", "mirror_clear.glsl")
         self.glass_program = programs.program("mirror_glass.glsl", "mirror_glass.glsl")
@@ -152,26 +160,35 @@ class MirrorPass:
         self.mirrors = [self._prepare(m) for m in scene.mirrors]
         self.mirrors = [m for m in self.mirrors if m is not None]
 
-    def _prepare(self, mirror: dict) -> dict | None:
+    def _prepare(self, mirror: MirrorMarker) -> dict | None:
         names = [p.node_name for p in self.scene.model.primitives]
         prims = [
             gpu
             for gpu, name in zip(self.scene.primitives, names, strict=True)
-            if gpu.is_mirror and name == mirror["name"]
+            if gpu.is_mirror and name == mirror.name
         ]
         if not prims:
-            log.warning("mirror %s: no mesh of that name in the glTF; not drawn", mirror["name"])
+            log.warning("mirror %s: no mesh of that name in the glTF; not drawn", mirror.name)
             return None
-        plane = np.asarray(mirror["plane"], np.float64)
+        plane = np.asarray(mirror.plane, np.float64)
         plane = plane / np.linalg.norm(plane[:3])
         buffers = [(p.vao_buffers[0], p.vao_buffers[1]) for p in prims]
         return {
-            "name": mirror["name"],
+            "name": mirror.name,
             "plane": plane,
             "outline": ordered_outline(mirror),
             "mask": [self._vao(self.mask_program, vbo, ibo) for vbo, ibo in buffers],
             "glass": [self._vao(self.glass_program, vbo, ibo) for vbo, ibo in buffers],
         }
+
+    def prepare(self, frame: Frame) -> None:
+        pass
+
+    def release(self) -> None:
+        for mirror in self.mirrors:
+            for vao in mirror["mask"] + mirror["glass"]:
+                vao.release()
+        self.clear_vao.release()
 
     def _vao(self, program, vbo, ibo) -> moderngl.VertexArray:
         return self.ctx.vertex_array(program, [(vbo, _POSITION_ONLY, "in_position")], ibo)
@@ -233,7 +250,7 @@ class MirrorPass:
         # 4. the reflected scene
         ctx.depth_func = "<"
         raw.Enable(GL_CLIP_DISTANCE0)
-        self.renderer.draw_scene(self.reflected_frame(frame, mirror))
+        self.draw_scene(self.reflected_frame(frame, mirror))
         raw.Disable(GL_CLIP_DISTANCE0)
 
         # 5. glass: dst * R, and the mirror's depth back

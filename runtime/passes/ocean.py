@@ -14,10 +14,12 @@ from statistics import NormalDist
 import moderngl
 import numpy as np
 
+from ..contract import OceanData
 from ..frame import Frame, Settings
+from ..gl import is_software_rasterizer
 from ..glsl import ProgramCache
 from ..mathutil import gl_bytes
-from ..ocean import OceanSpectrum, load_spectrum, software_renderer
+from ..ocean import OceanSpectrum, load_spectrum
 from ..ocean.fft_cpu import CpuOceanFFT
 from ..ocean.fft_gpu import GpuOceanFFT, compute_supported
 from ..ocean.tiles import OceanTiles, TileLayout
@@ -113,6 +115,8 @@ def controlled_spectrum(
 
 
 class OceanPass:
+    name = "ocean"
+
     def __init__(
         self,
         ctx: moderngl.Context,
@@ -123,9 +127,9 @@ class OceanPass:
     ) -> None:
         self.ctx, self.scene = ctx, scene
         self.look = look or OceanLook()
-        data = scene.bakeset.step("ocean")
+        data = scene.bakeset.read(OceanData)
         self.data = data
-        self.baked = load_spectrum(scene.bakeset.path(data.get("file", "ocean/h0.exr")), data)
+        self.baked = load_spectrum(scene.bakeset.path(data.file), data)
         self.spectrum = self.baked  # the baked one under the runtime controls (see apply)
         self.controls: tuple[float, float | None] = (1.0, None)  # (amplitude, choppiness)
         self._baked_lost: np.ndarray | None = None
@@ -138,17 +142,15 @@ class OceanPass:
             log.info("ocean: numpy FFT fallback (GL %d, backend %s)", ctx.version_code, backend)
             self.sim = CpuOceanFFT(ctx, self.spectrum)
         # Grazing views need anisotropic filtering of the slopes; llvmpipe's costs 1000x.
-        self.sim.slope.anisotropy = 1.0 if software_renderer(ctx) else self.look.anisotropy
+        self.sim.slope.anisotropy = 1.0 if is_software_rasterizer(ctx) else self.look.anisotropy
         texels = [p / self.spectrum.n for p in self.spectrum.patch_sizes]
         unit = max(min(texels), self.look.min_unit)
-        self.layout = TileLayout.covering(
-            float(data.get("extent", 6000.0)), unit, self.look.tile_quads
-        )
+        self.layout = TileLayout.covering(data.extent, unit, self.look.tile_quads)
         self.tiles = OceanTiles(ctx, self.layout)
         self.program = programs.program("ocean_surface.glsl", "ocean_surface.glsl")
         self.vao = self.tiles.vertex_array(self.program)
-        self.level = float(data.get("level", 0.0))
-        self.sky = getattr(scene, "sky_cubemap", None)
+        self.level = data.level
+        self.sky = scene.sky_cubemap
         if self.sky is None:
             log.warning("ocean: the scene has no sky cubemap; reflecting a uniform sky colour")
         self._dummy_cube = ctx.texture_cube((1, 1), 4, dtype="f2")
@@ -189,14 +191,14 @@ class OceanPass:
             self._baked_lost = np.zeros((MAX_CASCADES, MIP_TABLE))
             self._baked_lost[: spec.cascades] = lost_slope_variance(self.baked)
         self._set(p, "u_lost_slope_var", (amp2 * self._baked_lost).ravel().tolist())
-        base = float(self.data.get("unresolved_slope_variance", 0.0))
+        base = self.data.unresolved_slope_variance
         self._set(p, "u_base_slope_var", amp2 * base)
-        rms = [float(x.get("rms_height", 0.0)) for x in self.data.get("cascades", [])]
+        rms = [c.rms_height for c in self.data.cascades]
         baked_rms = float(np.sqrt(np.sum(np.square(rms)))) or 0.1
         self._set(p, "u_height_rms", np.sqrt(amp2) * baked_rms)  # the shader guards 0
         foam_j = look.foam_jacobian
         if foam_j is None:
-            foam_j = foam_threshold(spec, float(self.data.get("wind_speed", 7.0)), look.foam_width)
+            foam_j = foam_threshold(spec, self.data.wind_speed, look.foam_width)
         self._set(p, "u_foam_jacobian", foam_j)
         self._set(p, "u_lambda2", spec.choppiness**2)
 
@@ -227,6 +229,13 @@ class OceanPass:
     def update(self, time: float) -> None:
         self.sim.update(time)
 
+    def prepare(self, frame: Frame) -> None:
+        """Once per frame: this frame's controls, then the fields at frame.time (the mirror's
+        reflected draws reuse them)."""
+        if frame.settings.ocean:
+            self.apply(frame.settings)  # amplitude/choppiness: re-uploads h0 on change
+            self.update(frame.time)
+
     def draw(self, frame: Frame) -> None:
         settings = frame.settings
         if not settings.ocean:
@@ -240,11 +249,8 @@ class OceanPass:
         self._set(p, "u_camera", tuple(float(x) for x in position))
         self._set(p, "u_clip_plane", tuple(float(x) for x in frame.clip_plane))
         sun = self.scene.sun
-        irradiance = getattr(sun, "radiance", None)
-        if irradiance is None:
-            irradiance = sun.irradiance
         self._set(p, "u_sun_dir", tuple(float(x) for x in sun.direction))
-        self._set(p, "u_sun_irradiance", tuple(float(x) for x in irradiance))
+        self._set(p, "u_sun_irradiance", tuple(float(x) for x in sun.irradiance))
         self._set(p, "u_has_sky", self.sky is not None)
         self._set(p, "u_fog", bool(settings.fog))
         self._set(p, "u_fog_density", self.look.fog_density)

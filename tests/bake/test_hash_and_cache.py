@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import sys
 import types
 
 import pytest
@@ -52,6 +53,15 @@ def test_baked_file_changed_past_first_mib_is_refused(tmp_path):
 
 
 STEP_SOURCE = """
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class PayloadData:
+    STEP = "payload"
+    file: str
+
+
 NAME = "payload"
 DEPENDS = ()
 READS_BLEND = False
@@ -62,7 +72,7 @@ RUNS = []
 def run(ctx, options):
     RUNS.append(ctx.out_dir)
     (ctx.out_dir / "payload.bin").write_bytes(b"step output " * 100000)
-    return {"file": "payload.bin"}
+    return PayloadData("payload.bin")
 """
 
 
@@ -73,8 +83,9 @@ def one_step_bake(tmp_path, monkeypatch):
     source.write_text(STEP_SOURCE)
     step = types.ModuleType("payload_step")
     step.__file__ = str(source)
+    monkeypatch.setitem(sys.modules, "payload_step", step)  # dataclasses look the module up
     exec(compile(STEP_SOURCE, str(source), "exec"), step.__dict__)  # noqa: S102 - test's own code
-    monkeypatch.setattr(pipeline, "STEP_NAMES", ("payload",))
+    monkeypatch.setattr(pipeline, "step_names", lambda: ("payload",))
     monkeypatch.setattr(pipeline, "load_step", lambda name: step)
     monkeypatch.setattr(pipeline, "step_options", lambda module, profile: _Options())
     blend = tmp_path / "scene.blend"

@@ -48,7 +48,18 @@ def build(root: Path) -> Path:
         "key": "fixture",
         "options": {},
         "files": [MAP],
-        "data": {"map": MAP, "size": [n, n], "texcoord": 1},
+        "data": {
+            "file": MAP,
+            "size": [n, n],
+            "texcoord": 1,
+            "texels_per_metre": n / (2 * shading_scene.PLANE_HALF),
+            "samples": 1,
+            "denoised": False,
+            "covered": 1.0,
+            "encoding": "float32 RGB E/pi per unit albedo; top image row at TEXCOORD_1 v = 0",
+            "holds": "a linear test pattern",
+            "meshes": [],
+        },
     }
     (root / "manifest.json").write_text(json.dumps(manifest))
     rehash(root, "scene.gltf")

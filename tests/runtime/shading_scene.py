@@ -20,10 +20,22 @@ from scipy.spatial.transform import Rotation
 
 from bake.formats.ktx2 import write_ktx2
 from bake.pipeline import StepResult, build_manifest, sha256_file
+from runtime.contract import (
+    Box,
+    BrdfLutData,
+    CameraPreset,
+    IblData,
+    IblSky,
+    MarkersData,
+    SceneData,
+    SunMarker,
+    encode,
+)
 
 from .analytic_environment import (
     CUBE_LEVELS,
     CUBE_SIZE,
+    LUT_SIZE,
     brdf_lut,
     sh9_irradiance_coefficients,
     specular_levels,
@@ -216,25 +228,19 @@ def write_gltf(root: Path) -> None:
     (root / "scene.gltf").write_text(json.dumps(gltf, indent=1))
 
 
-def camera_presets() -> list[dict]:
+def camera_presets() -> list[CameraPreset]:
     out = []
-    for name, c in CAMERAS.items():
+    for order, (name, c) in enumerate(CAMERAS.items()):
         forward = np.subtract(c["target"], c["position"])
         forward /= np.linalg.norm(forward)
         right = np.cross(forward, [0.0, 1.0, 0.0])
         up = np.cross(right / np.linalg.norm(right), forward)
         out.append(
-            {
-                "name": name,
-                "position": list(c["position"]),
-                "forward": forward.tolist(),
-                "up": up.tolist(),
-                "yfov": c["yfov"],
-                "near": 0.1,
-                "far": 100.0,
-            }
+            CameraPreset(
+                name, order, tuple(c["position"]), tuple(forward), tuple(up), c["yfov"], 0.1, 100.0
+            )
         )
-    return out
+    return tuple(out)
 
 
 def build(root: Path) -> Path:
@@ -250,37 +256,35 @@ def build(root: Path) -> Path:
     write_ktx2(
         root / "ibl" / "brdf_lut.ktx2", [brdf_lut()[None].astype(np.float16)], orientation="ru"
     )
-    markers = {
-        "sun": {
-            "name": "Sun",
-            "direction": [0.0, 1.0, 0.0],
-            "color": [1.0, 1.0, 1.0],
-            "strength": 0.0,
-        },
-        "camera_box": {"min": [-3, 0, -3], "max": [3, 5, 4]},
-        "cameras": camera_presets(),
-        "mirrors": [],
-        "probes": [],
-        "sea": None,
-    }
+    markers = MarkersData(
+        sun=SunMarker("Sun", (0.0, 1.0, 0.0), (1.0, 1.0, 1.0), 0.0, 0.0),
+        mirrors=(),
+        sea=None,
+        camera_box=Box((-3.0, 0.0, -3.0), (3.0, 5.0, 4.0)),
+        probes=(),
+        cameras=camera_presets(),
+    )
 
     def files(*rels: str) -> dict[str, str]:
         return {rel: sha256_file(root / rel) for rel in rels}
 
-    sky = {
-        "files": ["ibl/sky/specular.ktx2", "ibl/sky/sh9.json"],
-        "size": CUBE_SIZE,
-        "specular_levels": CUBE_LEVELS,
-        "sh9_irradiance": sh.tolist(),
-    }
+    sky = IblSky(
+        files=("ibl/sky/specular.ktx2", "ibl/sky/sh9.json"),
+        size=CUBE_SIZE,
+        specular_levels=CUBE_LEVELS,
+        samples=0,  # closed form, not sampled
+        sh9_irradiance=tuple(map(tuple, sh.tolist())),
+    )
+    scene = SceneData(SceneData.GLTF, "radiometric: sun W/m^2, lamps W/sr", {}, (), 0, {})
+    lut = BrdfLutData(BrdfLutData.FILE, LUT_SIZE, "R16G16_SFLOAT", "N.V", "roughness", "A", "B")
     results = [
-        StepResult("markers", "fixture", root, {}, markers, {}),
+        StepResult("markers", "fixture", root, {}, encode(markers), {}),
         StepResult(
             "scene",
             "fixture",
             root,
             files("scene.gltf", "scene.bin", "base.png", "arm.png", "normal.png"),
-            {"gltf": "scene.gltf"},
+            encode(scene),
             {},
         ),
         StepResult(
@@ -288,7 +292,7 @@ def build(root: Path) -> Path:
             "fixture",
             root,
             files("ibl/brdf_lut.ktx2"),
-            {"file": "ibl/brdf_lut.ktx2"},
+            encode(lut),
             {},
         ),
         StepResult(
@@ -296,7 +300,7 @@ def build(root: Path) -> Path:
             "fixture",
             root,
             files("ibl/sky/specular.ktx2", "ibl/sky/sh9.json"),
-            {"sky": sky, "probes": []},
+            encode(IblData(sky, ())),
             {},
         ),
     ]

@@ -19,6 +19,7 @@ import pytest
 
 from bake.formats.ktx2 import write_ktx2
 from runtime.bakeset import BakedSet
+from runtime.contract import Box, BrdfLutData, IblData, IblProbe, IblSky, encode
 from runtime.environment import load_lighting
 from runtime.gl_raw import gl_function
 from runtime.ibl_textures import load_cubemap
@@ -112,21 +113,27 @@ def test_every_cube_the_environment_loads(gl_ctx, tmp_path):
         (root / rel).parent.mkdir(parents=True, exist_ok=True)
         write_ktx2(root / rel, levels)
         files[rel] = hashlib.sha256((root / rel).read_bytes()).hexdigest()
-    sh = np.zeros((9, 3)).tolist()
+    sh = ((0.0, 0.0, 0.0),) * 9
 
-    def env(name: str, n: int) -> dict:
-        return {"files": [f"ibl/{name}/specular.ktx2"], "specular_levels": n, "sh9_irradiance": sh}
+    def env(name: str, size: int, n: int) -> dict:
+        return dict(
+            files=(f"ibl/{name}/specular.ktx2",),
+            size=size,
+            specular_levels=n,
+            samples=1,
+            sh9_irradiance=sh,
+        )
 
-    probes = []
-    for name, n in (("probe_a", 5), ("probe_b", 4)):
-        probe = env(name, n)
-        probe.update(name=name, position=[0, 1, 0], box={"min": [-1, 0, -1], "max": [1, 2, 1]})
-        probes.append(probe)
-    sky = env("sky", 6)
-    sky["display"] = "ibl/sky/display.ktx2"
+    box = Box((-1.0, 0.0, -1.0), (1.0, 2.0, 1.0))
+    probes = tuple(
+        IblProbe(**env(name, size, n), name=name, position=(0.0, 1.0, 0.0), box=box)
+        for name, size, n in (("probe_a", 16, 5), ("probe_b", 8, 4))
+    )
+    sky = IblSky(**env("sky", 32, 6), display="ibl/sky/display.ktx2")
+    lut_data = BrdfLutData(BrdfLutData.FILE, 16, "R16G16_SFLOAT", "N.V", "roughness", "A", "B")
     steps = {
-        "ibl": {"data": {"sky": sky, "probes": probes}},
-        "brdf_lut": {"data": {"file": "ibl/brdf_lut.ktx2"}},
+        "ibl": {"data": encode(IblData(sky, probes))},
+        "brdf_lut": {"data": encode(lut_data)},
     }
     manifest = {"schema_version": 1, "files": files, "steps": steps}
     (root / "manifest.json").write_text(json.dumps(manifest))

@@ -17,6 +17,7 @@ import struct
 import sys
 import zlib
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -86,7 +87,8 @@ def test_non_finite_ocean_spectrum_is_refused(tmp_path, value):
     image[5, 2, 1] = value
     path = tmp_path / "h0.exr"
     write_exr(path, image)
-    data = {"n": 4, "cascades": [{"patch_size": 50.0}, {"patch_size": 9.0}]}
+    cascades = (SimpleNamespace(patch_size=50.0), SimpleNamespace(patch_size=9.0))
+    data = SimpleNamespace(n=4, cascades=cascades, choppiness=1.0, gravity=9.81)  # OceanData's
     assert _refused(lambda: load_spectrum(path, data)) == (
         f"{path}: h0 image holds NaN or infinite values; run `make bake`"
     )

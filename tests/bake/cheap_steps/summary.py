@@ -8,7 +8,6 @@ from dataclasses import dataclass
 NAME = "summary"
 DEPENDS: tuple[str, ...] = ("copy_blend",)
 READS_BLEND = False
-SOURCES = ()
 
 
 @dataclass(frozen=True)
@@ -19,9 +18,15 @@ class Options:
 PROFILES = {"preview": Options(), "final": Options()}
 
 
-def run(ctx, options: Options) -> dict:
+@dataclass(frozen=True)
+class SummaryData:
+    STEP = "summary"
+    blend_sha256: str
+
+
+def run(ctx, options: Options) -> SummaryData:
     copy = ctx.deps["copy_blend"]
     data = copy.path("blend/copy.bin").read_bytes()
     time.sleep(options.delay)
     (ctx.out_dir / "summary.txt").write_text(f"{len(data)} bytes, first {data[:8].hex()}\n")
-    return {"blend_sha256": copy.data["sha256"]}
+    return SummaryData(copy.data["sha256"])
