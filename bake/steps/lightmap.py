@@ -35,8 +35,8 @@ from ..blender import run_blender_script
 from ..errors import BakeError
 from ..formats.exr import write_exr
 from ..pipeline import StepContext
+from ..texel_fill import pad
 from . import sky as sky_step
-from .scene import pad
 
 log = logging.getLogger(__name__)
 

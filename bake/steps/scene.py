@@ -19,7 +19,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy import ndimage
 
 from runtime.contract import LightmapAtlas, MaterialFiles, SceneData
 
@@ -28,6 +27,7 @@ from ..blender import run_blender_script
 from ..errors import BakeError
 from ..gltf_materials import MaterialTextures, apply_baked_materials, fix_tangents
 from ..pipeline import StepContext
+from ..texel_fill import pad
 
 log = logging.getLogger(__name__)
 
@@ -68,14 +68,6 @@ _EMPTY = {
     "emission": (0.0, 0.0, 0.0),
     "ao": 1.0,
 }
-
-
-def pad(plane: np.ndarray, coverage: np.ndarray) -> np.ndarray:
-    """Fill uncovered texels of (H, W, C) `plane` with the nearest covered texel's value."""
-    if coverage.all():
-        return plane
-    index = ndimage.distance_transform_edt(~coverage, return_distances=False, return_indices=True)
-    return plane[index[0], index[1]]
 
 
 def _file_stem(name: str, taken: set[str]) -> str:

@@ -44,10 +44,14 @@ def _changed_by(root: Path, rel: str, edit: str) -> set[str]:
 @pytest.mark.parametrize(
     "rel, edit, steps",
     [
-        ("bake/formats/exr.py", "\n# an edit\n", {"shadow", "ocean", "sky", "probes"}),
+        ("bake/formats/exr.py", "\n# an edit\n", {"shadow", "ocean", "sky", "probes", "lightmap"}),
         ("runtime/shaders/brdf.glsl", "\n// an edit\n", {"brdf_lut", "ibl"}),
         ("blender_scripts/markers.py", "\n# an edit\n", {"markers", "scene"}),
-        ("blender_scripts/job.py", "\n# an edit\n", {"markers", "scene", "sky", "probes"}),
+        (
+            "blender_scripts/job.py",
+            "\n# an edit\n",
+            {"markers", "scene", "sky", "probes", "lightmap"},
+        ),
         ("runtime/mathutil.py", "\n# an edit\n", {"shadow"}),
         ("runtime/ibl_textures.py", "\n# an edit\n", {"brdf_lut", "ibl"}),
     ],

@@ -30,6 +30,7 @@ OPTIONAL = {
     "steps.markers.data.sea.choppiness",
     "steps.markers.data.sea.patch_size",
     "steps.probes.data.sky_type",
+    "steps.scene.data.lightmap_atlas",
     "steps.ibl.data.sky.display",
     "steps.ibl.data.sky.horizon_radiance",
 }
