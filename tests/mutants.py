@@ -384,7 +384,7 @@ MUTANTS = (
         "runtime/passes/pbr.py",
         'p["u_has_lightmap"] = lightmap is not None and prim.has_lightmap_uvs',
         'p["u_has_lightmap"] = False',
-        (LIGHTMAP_SHADING,),
+        (LIGHTMAP_SHADING, f"{FIXTURE_ROOM}::test_viewer_matches_cycles"),
     ),
     Mutant(
         "lightmap-negative-accepted",
