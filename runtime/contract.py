@@ -112,6 +112,15 @@ class MaterialFiles:
 
 
 @dataclass(frozen=True)
+class LightmapAtlas:
+    """The scene's second UV set (TEXCOORD_1): one xatlas atlas for every static mesh."""
+
+    size: int  # texels per side of the square atlas
+    texels_per_metre: float
+    padding: int  # texels between charts
+
+
+@dataclass(frozen=True)
 class SceneData:
     STEP: ClassVar[str] = "scene"
     GLTF: ClassVar[str] = "scene.gltf"
@@ -121,6 +130,7 @@ class SceneData:
     untextured_materials: tuple[str, ...]
     zero_tangents_replaced: int
     meshes: JSON  # per-mesh cleanup and UV report
+    lightmap_atlas: LightmapAtlas | None = optional()  # None: the meshes have no TEXCOORD_1
 
 
 @dataclass(frozen=True)
@@ -314,6 +324,34 @@ class IblProbe(IblEnvironment):
 
 
 @dataclass(frozen=True)
+class LightmapData:
+    """Step `lightmap`: E / pi of the diffuse light the runtime does not compute (all but the
+    direct sun and lamp light), float32 RGB, sampled through TEXCOORD_1 (top row at v = 0)."""
+
+    STEP: ClassVar[str] = "lightmap"
+    FILE: ClassVar[str] = "lightmap/lightmap.exr"
+    file: str
+    size: tuple[int, int]  # width, height in texels
+    texcoord: int  # the glTF TEXCOORD_n it is sampled through
+    texels_per_metre: float
+    samples: int  # Cycles samples per texel and pass
+    denoised: bool
+    covered: float  # fraction of texels that charts cover
+    encoding: str
+    holds: str
+    meshes: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class NoLightmapData:
+    """The lightmap step's data when the scene step laid out no atlas: probes light everything."""
+
+    STEP: ClassVar[str] = "lightmap"
+    file: None
+    reason: str
+
+
+@dataclass(frozen=True)
 class IblData:
     STEP: ClassVar[str] = "ibl"
     sky: IblSky
@@ -340,13 +378,17 @@ RECORDS: tuple[type, ...] = (
     ShadowData,
     OceanData,
     SkyData,
+    LightmapData,
     ProbesData,
     IblData,
     BrdfLutData,
 )
 RECORD_OF_STEP: dict[str, type] = {r.STEP: r for r in RECORDS}
 # A step that had nothing to bake records {"file": null, "reason": ...} instead of its data.
-EMPTY_RECORD_OF_STEP: dict[str, type] = {NoOceanData.STEP: NoOceanData}
+EMPTY_RECORD_OF_STEP: dict[str, type] = {
+    NoOceanData.STEP: NoOceanData,
+    NoLightmapData.STEP: NoLightmapData,
+}
 
 
 def record_for(step: str, data: Any) -> type:

@@ -36,6 +36,10 @@ BLENDER_CHILD = "tests/bake/test_blender_child.py"
 HOSTILE_CUBES = "tests/runtime/test_hostile_cubemaps.py"
 HOSTILE_IMAGES = "tests/runtime/test_hostile_images.py"
 CONTAINMENT = "tests/runtime/test_containment.py"
+LIGHTMAP_SHADING = "tests/runtime/test_lightmap_shading.py"
+LIGHTMAP_LOADING = "tests/runtime/test_lightmap_loading.py"
+LIGHTMAP_ONCE = "tests/bake/test_lightmap_light_once.py"
+LIGHTMAP_ATLAS = "tests/bake/test_lightmap_atlas.py"
 CUBE_FACE = "tests/runtime/test_cube_face.py"
 LAMP_CUBES = "tests/bake/test_lamp_cubes.py"
 FIXTURE_ROOM = "tests/e2e/test_fixture_room_fidelity.py"
@@ -346,6 +350,76 @@ MUTANTS = (
         "    if (d < u_lamp_radius) discard;",
         "",
         (LAMP_CUBES,),
+    ),
+    Mutant(
+        "lightmap-plus-probe-diffuse",
+        "runtime/shaders/pbr.glsl",
+        "u_has_lightmap ? 0.0 : 1.0);",
+        "1.0);",
+        (LIGHTMAP_SHADING,),
+    ),
+    Mutant(
+        "lightmap-times-ao",
+        "runtime/shaders/pbr.glsl",
+        "texture(lightmap_tex, v_lightmap_uv).rgb);",
+        "ao * texture(lightmap_tex, v_lightmap_uv).rgb);",
+        (LIGHTMAP_SHADING,),
+    ),
+    Mutant(
+        "lightmap-rows-flipped",
+        "runtime/lightmap.py",
+        "np.ascontiguousarray(pixels, np.float32)",
+        "np.ascontiguousarray(pixels[::-1], np.float32)",
+        (LIGHTMAP_SHADING,),
+    ),
+    Mutant(
+        "lightmap-without-energy-split",
+        "runtime/shaders/ibl.glsl",
+        "return ibl_diffuse_albedo(base_color, metallic, f0 * ab.x + ab.y) * lightmap;",
+        "return (1.0 - metallic) * base_color * lightmap;",
+        (LIGHTMAP_SHADING,),
+    ),
+    Mutant(
+        "lightmap-never-bound",
+        "runtime/passes/pbr.py",
+        'p["u_has_lightmap"] = lightmap is not None and prim.has_lightmap_uvs',
+        'p["u_has_lightmap"] = False',
+        (LIGHTMAP_SHADING, f"{FIXTURE_ROOM}::test_viewer_matches_cycles"),
+    ),
+    Mutant(
+        "lightmap-negative-accepted",
+        "runtime/lightmap.py",
+        "if (pixels < 0.0).any():",
+        "if False:",
+        (LIGHTMAP_LOADING,),
+    ),
+    Mutant(
+        "lightmap-size-unchecked",
+        "runtime/lightmap.py",
+        'read_exr(path, "lightmap", size=size, channels=3)',
+        'read_exr(path, "lightmap", channels=3)',
+        (LIGHTMAP_LOADING,),
+    ),
+    Mutant(
+        "lightmap-bakes-the-sun",
+        "blender_scripts/bake_lightmap.py",
+        "        ob.hide_render = True",
+        "        ob.hide_render = False",
+        (LIGHTMAP_ONCE,),
+    ),
+    Mutant(
+        "lightmap-without-direct-sky",
+        "bake/steps/lightmap.py",
+        "    light = indirect + direct\n",
+        "    light = indirect\n",
+        (LIGHTMAP_ONCE,),
+    ),
+    Mutant(
+        "lightmap-density-ignored",
+        "blender_scripts/uv_layout.py",
+        "        options.texels_per_unit = density\n",
+        "        options.texels_per_unit = 0.0\n",
+        (LIGHTMAP_ATLAS,),
     ),
 )
 

@@ -19,15 +19,15 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy import ndimage
 
-from runtime.contract import MaterialFiles, SceneData
+from runtime.contract import LightmapAtlas, MaterialFiles, SceneData
 
 from ..arm import write_arm_png, write_normal_png, write_srgb_png
 from ..blender import run_blender_script
 from ..errors import BakeError
 from ..gltf_materials import MaterialTextures, apply_baked_materials, fix_tangents
 from ..pipeline import StepContext
+from ..texel_fill import pad
 
 log = logging.getLogger(__name__)
 
@@ -46,10 +46,16 @@ class Options:
     merge_distance: float = 1e-5  # m; vertices closer than this are one vertex
     bits: int = 8  # PNG bits per channel (8 or 16)
     threads: int = 2  # Cycles CPU threads
+    # The lightmap atlas (TEXCOORD_1, baked by step `lightmap`): one xatlas atlas for the whole
+    # scene at this density in texels per metre of surface; 0: no lightmap UVs.
+    lightmap_texels_per_metre: float = 16.0
+    lightmap_padding: int = 2  # texels between charts (the lightmap bake dilates into them)
 
 
 PROFILES = {
-    "preview": Options(resolution=256, samples=4, ao_samples=16, padding=4),
+    "preview": Options(
+        resolution=256, samples=4, ao_samples=16, padding=4, lightmap_texels_per_metre=10.0
+    ),
     "final": Options(),
 }
 
@@ -62,14 +68,6 @@ _EMPTY = {
     "emission": (0.0, 0.0, 0.0),
     "ao": 1.0,
 }
-
-
-def pad(plane: np.ndarray, coverage: np.ndarray) -> np.ndarray:
-    """Fill uncovered texels of (H, W, C) `plane` with the nearest covered texel's value."""
-    if coverage.all():
-        return plane
-    index = ndimage.distance_transform_edt(~coverage, return_distances=False, return_indices=True)
-    return plane[index[0], index[1]]
 
 
 def _file_stem(name: str, taken: set[str]) -> str:
@@ -137,11 +135,14 @@ def run(ctx: StepContext, options: Options) -> SceneData:
             "padding": options.padding,
             "merge_distance": options.merge_distance,
             "threads": options.threads,
+            "lightmap_texels_per_metre": options.lightmap_texels_per_metre,
+            "lightmap_padding": options.lightmap_padding,
         }
         result = run_blender_script("export_scene", job, Path(ctx.blend))
         ctx.progress(0.9)
         textures = write_textures(Path(tmp), result["maps"], ctx.out_dir, options.bits)
     markers = ctx.deps["markers"].data if "markers" in ctx.deps else None
+    atlas = result.get("lightmap_atlas")  # TEXCOORD_1, or None without lightmap UVs
     untextured = apply_baked_materials(ctx.out_dir / SceneData.GLTF, textures, markers)
     tangents = fix_tangents(ctx.out_dir / SceneData.GLTF)
     return SceneData(
@@ -151,4 +152,5 @@ def run(ctx: StepContext, options: Options) -> SceneData:
         untextured_materials=tuple(untextured),
         zero_tangents_replaced=tangents,
         meshes=result["meshes"],
+        lightmap_atlas=LightmapAtlas(**atlas) if atlas else None,
     )

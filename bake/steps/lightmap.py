@@ -1,0 +1,131 @@
+"""Step `lightmap`: the diffuse light the runtime does not compute, baked by Cycles per texel.
+
+The scene step gives every static mesh a second UV set (TEXCOORD_1): one xatlas atlas for the
+whole scene at the profile's texel density (bake/steps/scene.py `lightmap_texels_per_metre`).
+Here one Blender child (blender_scripts/bake_lightmap.py) bakes into that atlas, from the baked
+glTF's geometry and materials under the .blend's lights and the physical sky of step `sky`:
+  INDIRECT diffuse in the full scene + DIRECT diffuse with the sun lamp and lamps hidden,
+i.e. everything but the direct sun and lamp light that the runtime adds itself (light counted
+once, docs in the README's design notes).
+
+Then, in the parent: every texel no chart covers takes its nearest covered texel's value (the
+scene step's exact Euclidean fill), which dilates each chart across its border so bilinear taps
+there read the chart's own light, and keeps the denoiser from seeing black gaps; then
+OpenImageDenoise's lightmap filter (RT_LIGHTMAP, HDR; pyoidn: Cycles runs its OIDN on rendered
+frames only, bpy has no call for a baked image) removes the Monte Carlo noise.
+
+Writes lightmap/lightmap.exr: float32 RGB, E / pi (W m^-2 sr^-1 per unit albedo: what a white
+Lambertian surface reflects, the unit of the probes' SH9), top image row at v = 0 of TEXCOORD_1
+as glTF images are stored.
+"""
+
+from __future__ import annotations
+
+import logging
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pyoidn
+
+from runtime.contract import LightmapData, NoLightmapData, SceneData, SkyData
+
+from ..blender import run_blender_script
+from ..errors import BakeError
+from ..formats.exr import write_exr
+from ..pipeline import StepContext
+from ..texel_fill import pad
+from . import sky as sky_step
+
+log = logging.getLogger(__name__)
+
+NAME = "lightmap"
+DEPENDS: tuple[str, ...] = ("markers", "scene", "sky")
+READS_BLEND = True  # the lights and the world come from the .blend
+MAP = LightmapData.FILE
+
+
+@dataclass(frozen=True)
+class Options:
+    samples: int = 128  # Cycles samples per texel, per pass
+    margin: int = 2  # texels Cycles' bake extends each chart by (the fill below does the rest)
+    denoise: bool = True  # OpenImageDenoise, lightmap filter
+    seed: int = 1
+    world_map: int = 256  # importance-map size for the world (a smooth sky, no disc)
+    sky: sky_step.SkyModel = sky_step.SkyModel()
+    sea: sky_step.SeaSurface = sky_step.SeaSurface()
+    threads: int = 0  # 0: Cycles picks
+
+
+PROFILES = {"preview": Options(samples=32), "final": Options()}
+
+
+def dilate_and_denoise(light: np.ndarray, denoise: bool) -> tuple[np.ndarray, float]:
+    """Fill the texels no chart covers (exactly 0: the bake clears them) from the nearest
+    covered texel, then denoise; returns the map and the fraction of texels covered."""
+    covered = light.sum(axis=2) > 0.0
+    if not covered.any():
+        return light, 0.0
+    light = pad(light, covered)
+    if denoise:
+        light = pyoidn.denoise(
+            np.ascontiguousarray(light, np.float32),
+            hdr=True,
+            filter_type=pyoidn.OIDN_FILTER_TYPE_RT_LIGHTMAP,
+        )
+    return np.maximum(light, 0.0).astype(np.float32), float(covered.mean())
+
+
+def run(ctx: StepContext, options: Options) -> LightmapData | NoLightmapData:
+    scene = ctx.deps["scene"]
+    scene_data = scene.read(SceneData)
+    atlas = scene_data.lightmap_atlas
+    if atlas is None:
+        log.info("lightmap: the scene step laid out no lightmap atlas")
+        return NoLightmapData(file=None, reason="the scene step laid out no lightmap atlas")
+    size = int(atlas.size)
+    job = sky_step.base_job(ctx, "lightmap", options.sky, options.sea)
+    # The sky step has resolved the sky's strength already (measured when the world gives none).
+    job["sky_defaults"]["strength"] = ctx.deps["sky"].read(SkyData).sky_strength
+    with tempfile.TemporaryDirectory(prefix="seacabin-lightmap-") as tmp:
+        out = {"indirect": f"{tmp}/indirect.npy", "direct": f"{tmp}/direct.npy"}
+        job.update(
+            gltf=str(scene.path(scene_data.gltf)),
+            size=size,
+            samples=options.samples,
+            margin=options.margin,
+            seed=options.seed,
+            threads=options.threads,
+            world_map=options.world_map,
+            out=out,
+        )
+        result = run_blender_script("bake_lightmap", job, Path(ctx.blend))
+        ctx.progress(0.9)
+        indirect, direct = (np.load(out[k]).astype(np.float32) for k in ("indirect", "direct"))
+    light = indirect + direct
+    if light.shape != (size, size, 3) or not np.isfinite(light).all():
+        raise BakeError(ctx.blend, f"the lightmap bake gave {light.shape} or non-finite texels")
+    light, covered = dilate_and_denoise(np.maximum(light, 0.0), options.denoise)
+    write_exr(ctx.out_dir / MAP, light[::-1])  # Blender's rows go bottom up; files top down
+    log.info(
+        "lightmap: %d² texels at %g texels/m (%.0f%% covered), %d samples, mean %.4g",
+        size,
+        atlas.texels_per_metre,
+        100 * covered,
+        options.samples,
+        float(light.mean()),
+    )
+    ctx.progress(1.0)
+    return LightmapData(
+        file=MAP,
+        size=(size, size),
+        texcoord=1,
+        texels_per_metre=atlas.texels_per_metre,
+        samples=options.samples,
+        denoised=options.denoise,
+        covered=covered,
+        encoding="float32 RGB E/pi per unit albedo; top image row at TEXCOORD_1 v = 0",
+        holds="indirect diffuse of sun, sky, lamps, emission + direct sky and emission",
+        meshes=tuple(result["meshes"]),
+    )
