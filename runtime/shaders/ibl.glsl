@@ -94,4 +94,37 @@ vec3 ibl_lightmap_diffuse(vec3 n, vec3 v, vec3 base_color, float metallic, float
     return ibl_diffuse_albedo(base_color, metallic, f0 * ab.x + ab.y) * lightmap;
 }
 
+#ifdef IBL_EVAL_KERNEL
+// A compute entry point that evaluates the lookups above for a list of inputs, so that tests
+// can compare them with numpy (tests/bake/test_sh9.py, test_cubemap.py, test_brdf_lut.py).
+// Input i is two vec4: (direction, roughness) and (position, N.V); output i is four vec4:
+// SH9 irradiance, prefiltered radiance, box-projected direction, (A, B, spec. occlusion, 0).
+layout(local_size_x = 64) in;
+uniform int u_count;
+uniform vec3 u_sh9[9];
+uniform samplerCube u_specular;
+uniform float u_levels;
+uniform sampler2D u_lut;
+uniform float u_ao;
+uniform vec3 u_probe_pos;
+uniform vec3 u_box_min;
+uniform vec3 u_box_max;
+layout(std430, binding = 0) readonly buffer EvalIn { vec4 eval_in[]; };
+layout(std430, binding = 1) writeonly buffer EvalOut { vec4 eval_out[]; };
+
+void main() {
+    int i = int(gl_GlobalInvocationID.x);
+    if (i >= u_count) return;
+    vec3 d = eval_in[2 * i].xyz;
+    float roughness = eval_in[2 * i].w;
+    vec3 pos = eval_in[2 * i + 1].xyz;
+    float NdotV = eval_in[2 * i + 1].w;
+    eval_out[4 * i] = vec4(ibl_sh9_irradiance(u_sh9, d), 0.0);
+    eval_out[4 * i + 1] = vec4(ibl_prefiltered(u_specular, d, roughness, u_levels), 0.0);
+    eval_out[4 * i + 2] = vec4(ibl_box_project(pos, d, u_probe_pos, u_box_min, u_box_max), 0.0);
+    eval_out[4 * i + 3] = vec4(ibl_brdf_lut(u_lut, NdotV, roughness),
+                               ibl_specular_occlusion(NdotV, u_ao, roughness), 0.0);
+}
+#endif
+
 #endif
