@@ -10,13 +10,15 @@ wrong face order, a flipped s or t, or a swapped axis misses on a sixth of the s
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import moderngl
 import numpy as np
 
 from runtime.glsl import SHADER_DIR
 
 N = 16
-PROBE = __file__.replace("test_cube_face.py", "cube_face_probe.glsl")
+PROBE = Path(__file__).with_name("cube_face_probe.glsl")
 
 
 def _directions(rng: np.random.Generator) -> np.ndarray:
@@ -38,7 +40,7 @@ def test_cube_face_coord_reads_the_texel_gl_reads(gl_ctx):
         tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
     array.repeat_x = array.repeat_y = False
     source = "#version 450 core\n" + (SHADER_DIR / "cube_face.glsl").read_text()
-    program = ctx.compute_shader(source + open(PROBE).read())
+    program = ctx.compute_shader(source + PROBE.read_text())
     dirs = _directions(np.random.default_rng(7))
     d4 = np.concatenate([dirs, np.zeros((len(dirs), 1))], axis=1).astype(np.float32)
     dir_buf = ctx.buffer(d4.tobytes())
