@@ -257,6 +257,11 @@ def bake_materials(scene, objects, job: dict) -> dict[str, dict[str, np.ndarray]
         for image in images.values():
             image.pixels.foreach_set(blank)
         scene.cycles.samples = int(job["ao_samples"] if name == "ao" else job["samples"])
+        threshold = float(job.get("ao_adaptive_threshold", 0.0)) if name == "ao" else 0.0
+        scene.cycles.use_adaptive_sampling = threshold > 0.0
+        if threshold > 0.0:  # occlusion noise only; the other passes have none
+            scene.cycles.adaptive_threshold = threshold
+            scene.cycles.adaptive_min_samples = int(job.get("ao_adaptive_min_samples", 0))
         bpy.ops.object.bake(
             type="EMIT" if emit else name.upper(),
             normal_space="TANGENT",

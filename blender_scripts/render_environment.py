@@ -165,7 +165,16 @@ def configure_cycles(scene, r: dict) -> None:
     c = scene.cycles
     c.device = "CPU"
     c.samples = r["samples"]
-    c.use_adaptive_sampling = False  # exactly `samples` per pixel
+    # Adaptive sampling: a pixel stops taking samples once Cycles' estimate of its noise is
+    # below the threshold (0: exactly `samples` everywhere). Smooth sky and plain walls stop
+    # early; the threshold bounds what is left for the denoiser, `samples` the noisiest pixels.
+    threshold = float(r.get("adaptive_threshold", 0.0))
+    c.use_adaptive_sampling = threshold > 0.0
+    if threshold > 0.0:
+        # Cycles' automatic minimum (16 / threshold^0.3: 64 at 0.01) would cap the saving at
+        # samples / 64; the job's minimum lets smooth pixels stop sooner.
+        c.adaptive_threshold = threshold
+        c.adaptive_min_samples = int(r.get("adaptive_min_samples", 0))
     c.seed, c.use_animated_seed = r["seed"], False
     c.use_denoising = r["denoise"]
     if r["denoise"]:

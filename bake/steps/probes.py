@@ -61,6 +61,10 @@ class Options:
     sea: SeaSurface = SeaSurface()
     world_map: int = 256  # importance-map size for the world (a smooth sky, no disc)
     threads: int = 0  # 0: Cycles picks
+    # Cycles adaptive sampling (0: off): pixels whose noise estimate is under this stop early
+    # (sky through the windows, plain lit walls), the rest take `samples`; then the denoiser.
+    adaptive_threshold: float = 0.01
+    adaptive_min_samples: int = 16  # before a pixel may stop (0: Cycles' own, 64 at 0.01)
 
 
 PROFILES = {"preview": Options(width=256, samples=32), "final": Options()}

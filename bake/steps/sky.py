@@ -100,6 +100,10 @@ class Options:
     paths: LightPaths = LightPaths()
     world_map: int = 256  # importance-map size for the world (a smooth sky, no disc)
     threads: int = 0  # 0: Cycles picks
+    # Cycles adaptive sampling (0: off): the sky converges in a fraction of `samples`, the
+    # sea's glint takes them all.
+    adaptive_threshold: float = 0.01
+    adaptive_min_samples: int = 16  # before a pixel may stop (0: Cycles' own, 64 at 0.01)
 
 
 PROFILES = {"preview": Options(width=256, samples=16), "final": Options()}
@@ -170,6 +174,8 @@ def render_job(options) -> dict:
         denoise=options.denoise,
         threads=options.threads,
         world_map=options.world_map,
+        adaptive_threshold=options.adaptive_threshold,
+        adaptive_min_samples=options.adaptive_min_samples,
     )
 
 

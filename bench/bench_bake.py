@@ -1,0 +1,142 @@
+"""Bake time of the cabin per step, wall and CPU, against a baseline commit in the same run.
+
+Each bake runs in its own process from a clean baked root: this tree's code, and the code of
+BASELINE_COMMIT (`git archive` into a temporary folder, run with the same interpreter and
+packages), so the ratio compares the two bake pipelines on the same machine at the same
+moment. Wall time is the bake process's clock; CPU time is user + sys of the whole process tree
+(resource.getrusage(RUSAGE_CHILDREN) after the process and its Blender children are reaped), and
+per step the bake process's own rusage (every thread) plus its reaped children's, read as each
+step starts and ends. On a machine shared with other work wall time mostly measures the load;
+CPU time bounds what a quiet machine with c cores takes, about CPU / c when the work is spread
+over the cores.
+
+The preview profile always runs (new and baseline). The final profile runs with
+SEACABIN_BENCH_FINAL=1 (tens of minutes of CPU each; SEACABIN_BENCH_FINAL_BASELINE=1 also bakes
+the baseline's final profile). SEACABIN_BENCH_BASELINE=<commit> picks another baseline,
+SEACABIN_BENCH_BASELINE=none skips it.
+
+`python -m bench.bench_bake --one CODE_ROOT PROFILE BAKED_ROOT` times one bake and prints it as
+JSON (CODE_ROOT: this repository or an unpacked commit).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+BLEND = ROOT / "assets_src" / "cabin.blend"
+# The last commit before the bake's sample settings were reworked (issue 16's measurements).
+BASELINE_COMMIT = "701b05e"
+
+# Runs in the timed process with the code under test first on sys.path (its cwd): only the
+# pipeline's public bake() and its on_step callback, which every version of it has.
+CHILD = r"""
+import json, logging, resource, sys, time
+from pathlib import Path
+import bake.pipeline as pipeline
+
+logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
+
+def cpu():
+    s, c = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return s.ru_utime + s.ru_stime + c.ru_utime + c.ru_stime
+
+blend, root, profile, out = sys.argv[1:5]
+steps, started = {}, {}
+def on_step(name, state):
+    if state == "running":
+        started[name] = (time.perf_counter(), cpu())
+    elif state == "done":
+        t, c = started[name]
+        steps[name] = {"wall": time.perf_counter() - t, "cpu": cpu() - c}
+t0 = time.perf_counter()
+pipeline.bake(Path(blend), Path(root), profile=profile, on_step=on_step)
+Path(out).write_text(json.dumps({"wall": time.perf_counter() - t0, "steps": steps,
+                                 "code": pipeline.__file__}))
+"""
+
+
+def _bake_in_process(code_root: Path, profile: str, baked_root: Path) -> dict:
+    """One clean bake by the code under code_root; wall and process-tree CPU seconds."""
+    out = baked_root.parent / f"{baked_root.name}.json"
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    cmd = [sys.executable, "-c", CHILD, str(BLEND), str(baked_root), profile, str(out)]
+    env = dict(os.environ, PYTHONPATH=str(code_root))
+    proc = subprocess.run(cmd, cwd=code_root, env=env, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    out.with_suffix(".log").write_text(proc.stderr)  # the steps' own log: per-pass times
+    if proc.returncode != 0:
+        raise RuntimeError(f"bake by {code_root} failed: {proc.stderr.strip()[-2000:]}")
+    result = json.loads(out.read_text())
+    if not Path(result["code"]).resolve().is_relative_to(code_root.resolve()):
+        raise RuntimeError(f"the bake ran {result['code']}, not the code under {code_root}")
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return {"wall": wall, "cpu": cpu, "steps": result["steps"]}
+
+
+def _baseline_tree(commit: str, into: Path) -> Path:
+    """The repository at `commit`, unpacked (no git worktree, nothing in .git changes)."""
+    into.mkdir(parents=True)
+    archive = subprocess.run(
+        ["git", "archive", "--format=tar", commit], cwd=ROOT, capture_output=True, check=True
+    )
+    subprocess.run(["tar", "-x", "-C", str(into)], input=archive.stdout, check=True)
+    return into
+
+
+def _rows(profile: str, new: dict, base: dict | None, label: str) -> list[dict]:
+    def row(name: str, value: float, unit: str, baseline: float | None) -> dict:
+        return {
+            "name": name,
+            "value": value,
+            "unit": unit,
+            "baseline": None if baseline is None else f"{baseline:.1f} s at {label}",
+            "ratio": None if not baseline or not value else baseline / value,
+        }
+
+    rows = [
+        row(f"bake cabin {profile}: wall", new["wall"], "s", base and base["wall"]),
+        row(f"bake cabin {profile}: CPU, process tree", new["cpu"], "s", base and base["cpu"]),
+    ]
+    for step, t in new["steps"].items():
+        old = base["steps"].get(step) if base else None
+        rows.append(row(f"  {profile} step {step}: wall", t["wall"], "s", old and old["wall"]))
+        rows.append(row(f"  {profile} step {step}: CPU", t["cpu"], "s", old and old["cpu"]))
+    return rows
+
+
+def run() -> list[dict]:
+    commit = os.environ.get("SEACABIN_BENCH_BASELINE", BASELINE_COMMIT)
+    profiles = ["preview"]
+    if os.environ.get("SEACABIN_BENCH_FINAL") == "1":
+        profiles.append("final")
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="seacabin-bench-bake-") as tmp:
+        tmp = Path(tmp)
+        base_tree = None if commit == "none" else _baseline_tree(commit, tmp / "baseline")
+        for profile in profiles:
+            new = _bake_in_process(ROOT, profile, tmp / f"new-{profile}")
+            base = None
+            final_base = os.environ.get("SEACABIN_BENCH_FINAL_BASELINE") == "1"
+            if base_tree is not None and (profile == "preview" or final_base):
+                base = _bake_in_process(base_tree, profile, tmp / f"base-{profile}")
+            rows += _rows(profile, new, base, commit)
+    return rows
+
+
+if __name__ == "__main__":
+    if len(sys.argv) == 5 and sys.argv[1] == "--one":
+        code, profile, baked = Path(sys.argv[2]), sys.argv[3], Path(sys.argv[4])
+        print(json.dumps(_bake_in_process(code, profile, baked), indent=1))
+    else:
+        for r in run():
+            print(r)
