@@ -10,20 +10,22 @@ is the source itself, copied.
 
 Each rougher mip is computed one of two ways:
 - exact: the integral summed over every texel of a box-filtered source mip, weighted by its
-  exact solid angle. The mip used is the coarsest with at least `min_exact_face`^2 texels a
-  face and `texels_per_lobe` texels across the lobe's half-maximum width: on the Poly Haven
-  courtyard at 256^2 (bench/bench_ibl.py) that is 32^2 for mips 3-8, within 0.13% mean of
-  the integral over the full source. Taken when (output texels x source texels) fits
-  `exact_pairs`: the small, rough mips, where sampling would be noisiest and the GGX tail's
-  far reach matters most.
-- filtered importance sampling (Krivanek & Colbert 2008, GPU Gems 3 ch. 20): Hammersley
-  samples of D, each read from the source's mip chain at lod = 0.5 log2(Omega_s / Omega_p)
-  + lod_bias, Omega_s = 1 / (N pdf) the sample's solid angle, pdf = D / 4 (v = n), Omega_p
-  the source texel's solid angle in the sample's direction. A mip gets `samples` per texel,
-  or samples (64/size)^2 but at least samples/4 when its faces exceed 64^2: those texels are
-  many and their lobes narrow, the cost grows with the texel count and the error does not.
-  lod_bias = -0.5 (less blur than Krivanek's K = 4) gave the lowest error there (mips 1-2:
-  1.5% and 1.0% mean, against 5.6% and 8.5% for the Khronos sampler at 1024 samples).
+  exact solid angle. The mip used is the coarsest with at least `min_exact_face`^2 texels a face
+  and `texels_per_lobe` texels across the lobe's half-maximum width: on the Poly Haven courtyard
+  at 256^2 (bench/bench_ibl.py) that is 16^2 for mips 3-8, within 0.3-0.9% mean of the integral
+  over the full source (32^2: 0.05-0.13%, four times the cost). Taken when (output texels x
+  source texels) fits `exact_pairs`: the small, rough mips, where sampling would be noisiest and
+  the GGX tail's far reach matters most.
+- filtered importance sampling (Krivanek & Colbert 2008, GPU Gems 3 ch. 20): Hammersley samples
+  of D, each read from the source's mip chain at lod = 0.5 log2(Omega_s / Omega_p) + lod_bias,
+  Omega_s = 1 / (N pdf) the sample's solid angle, pdf = D / 4 (v = n), Omega_p the source
+  texel's solid angle in the sample's direction. The samples are the same for every texel (v =
+  n), made once per mip in numpy (`ggx_samples`). A mip gets `samples` per texel, fewer when
+  texels x samples would exceed `fis_lookups` (6 x 64^2 x 512), but at least samples/4: large
+  mips have many texels and narrow lobes, the cost grows with the texel count and the error does
+  not. lod_bias = -0.5 (less blur than Krivanek's K = 4) gave the lowest error there (courtyard,
+  256^2: mips 1-2 at 256 and 512 samples 1.5% mean each, against 5.6% and 8.5% for the Khronos
+  sampler at 1024 samples).
 
 llvmpipe notes: a shader loop ends after 65535 iterations there, so the exact sum runs one
 dispatch per block of BLOCK_TEXELS texels and accumulates; uniform blocks read 2-3x faster
@@ -51,7 +53,7 @@ SHADER = "ibl_prefilter.glsl"
 GL_TEXTURE_CUBE_MAP_SEAMLESS = 0x884F
 GROUP = 8  # local_size_x/y of the shader
 BLOCK_TEXELS = 2048  # source texels per exact-sum dispatch: one 64 KiB uniform block
-MAX_SAMPLES = 4096  # FIS samples: one 64 KiB uniform block of vec4
+MAX_SAMPLES = 4096  # FIS samples: one 64 KiB uniform block of vec4 (l.xyz, lod)
 # Largest lod correction of the shader, -1.5 log2(ma), at a cube corner (ma = 1/sqrt(3)).
 LOD_CORNER = 1.5 * np.log2(np.sqrt(3.0))
 
@@ -61,8 +63,13 @@ class PrefilterOptions:
     samples: int = 1024  # importance samples per texel (the most any sampled texel gets)
     lod_bias: float = -0.5  # added to the FIS lod; +1 would be Krivanek's K = 4
     texels_per_lobe: float = 2.5  # exact path: source texels across the lobe's FWHM
-    min_exact_face: int = 32  # exact path: coarsest source face (the n.l horizon needs it)
+    # exact path: coarsest source face (the n.l horizon needs it: 16^2 keeps mips 3-8 of the
+    # courtyard at 0.3-0.9% mean, 9-20x under the Khronos sampler's error; 32^2: 0.05-0.13%
+    # at 4x the cost)
+    min_exact_face: int = 16
     exact_pairs: int = 40_000_000  # exact path when output texels x source texels <= this
+    # FIS: texels x samples of a mip at most this (6 x 64^2 x 512), down to samples/4 a texel
+    fis_lookups: int = 12_582_912
 
 
 def roughness_of_level(level: int, levels: int) -> float:
@@ -101,10 +108,43 @@ def plan_level(m: int, levels: int, src_size: int, options: PrefilterOptions) ->
     # Level 0 is the source itself, so the sum is then exact whatever the lobe's width.
     if 36 * size * size * (src_size >> k) ** 2 <= options.exact_pairs:
         return "exact", k
-    samples = options.samples
-    if size > 64:
-        samples = max(int(samples * (64 / size) ** 2), samples // 4)
+    texels = 6 * size * size
+    samples = min(options.samples, max(options.fis_lookups // texels, options.samples // 4))
     return "fis", max(samples, 1)
+
+
+def ggx_samples(count: int, perceptual_roughness: float, src_size: int, lod_bias: float):
+    """(count, 4) float32 importance samples of D for v = n = +z: (l.xyz, lod).
+
+    The same for every texel (v = n everywhere), so they are made once per mip, here:
+    Hammersley points (i/N, radical inverse of i in base 2), the GGX inverse CDF in h (Walter
+    et al. 2007, eq. 35: cos^2 = (1 - xi) / (1 + (a^2 - 1) xi)), l = h reflected about v.
+    pdf(l) = D(h) (n.h) / (4 v.h) = D(h) / 4 when v = n (the reflection's Jacobian). Filtered
+    importance sampling: lod = 0.5 log2(Omega_s / Omega_p) + lod_bias with the sample's solid
+    angle Omega_s = 1 / (N pdf) and Omega_p = 4 / n^2, a texel's solid angle at a face's
+    centre; the shader adds the texel's shrinkage away from the centre per direction.
+    """
+    i = np.arange(count, dtype=np.uint64)
+    bits = i.astype(np.uint32)  # radical inverse: reverse the 32 bits of i
+    bits = ((bits & 0x55555555) << 1) | ((bits >> 1) & 0x55555555)
+    bits = ((bits & 0x33333333) << 2) | ((bits >> 2) & 0x33333333)
+    bits = ((bits & 0x0F0F0F0F) << 4) | ((bits >> 4) & 0x0F0F0F0F)
+    bits = ((bits & 0x00FF00FF) << 8) | ((bits >> 8) & 0x00FF00FF)
+    bits = (bits << 16) | (bits >> 16)
+    xi_x = i.astype(np.float64) / count
+    xi_y = bits.astype(np.float64) * 2.0**-32
+    alpha = perceptual_roughness**2
+    a2 = alpha * alpha
+    cos_h = np.sqrt((1.0 - xi_y) / (1.0 + (a2 - 1.0) * xi_y))
+    sin_h = np.sqrt(np.maximum(1.0 - cos_h * cos_h, 0.0))
+    phi = 2.0 * np.pi * xi_x
+    h = np.stack([sin_h * np.cos(phi), sin_h * np.sin(phi), cos_h], axis=-1)
+    l = 2.0 * cos_h[:, None] * h - np.array([0.0, 0.0, 1.0])
+    with np.errstate(divide="ignore", over="ignore"):  # a mirror (alpha 0): one exact sample
+        d = a2 / (np.pi * (cos_h * cos_h * (a2 - 1.0) + 1.0) ** 2)
+        omega_s = 1.0 / (count * d * 0.25)
+        lod = 0.5 * np.log2(omega_s * src_size * src_size * 0.25) + lod_bias
+    return np.concatenate([l, lod[:, None]], axis=1).astype(np.float32)
 
 
 def _texel_blocks(faces: np.ndarray) -> list[bytes]:
@@ -148,7 +188,7 @@ class SpecularPrefilter:
         self.source.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
         ctx.enable_direct(GL_TEXTURE_CUBE_MAP_SEAMLESS)  # filter across face edges
         self._blocks: dict[int, list[moderngl.Buffer]] = {}
-        self._samples = ctx.buffer(reserve=16 * MAX_SAMPLES)
+        self._samples = ctx.buffer(reserve=16 * MAX_SAMPLES)  # the FIS samples, a uniform block
 
     def release(self) -> None:
         self.source.release()
@@ -205,17 +245,9 @@ class SpecularPrefilter:
         return out
 
     def _fis(self, size: int, r: float, count: int) -> np.ndarray:
-        self._samples.bind_to_storage_buffer(0)
-        gen = self.programs.compute(SHADER, {"IBL_GEN_SAMPLES": 1})
-        gen["sample_count"] = count
-        gen["perceptual_roughness"] = r
-        gen["src_size"] = float(self.n)
-        gen["lod_bias"] = self.options.lod_bias
-        gen.run((count + 63) // 64, 1, 1)
-        self.ctx.memory_barrier()
         # Keep the samples above the horizon (weight n.l > 0), finest first, so the filter
         # needs no branch and reads level 0 with a constant lod for the sub-texel ones.
-        samples = np.frombuffer(self._samples.read(16 * count), np.float32).reshape(count, 4)
+        samples = ggx_samples(count, r, self.n, self.options.lod_bias)
         samples = samples[samples[:, 2] > 0]
         samples = samples[np.argsort(samples[:, 3], kind="stable")]
         fine = int(np.searchsorted(samples[:, 3], -LOD_CORNER, side="right"))

@@ -2,11 +2,11 @@
 //
 // With n = v = r (Karis' isotropic assumption) the prefiltered radiance of direction n is
 //   P(n) = Int L(l) D(h) (n.l)+ dl / Int D(h) (n.l)+ dl,   h = normalize(n + l).
-// Three passes, one per define:
-//   IBL_GEN_SAMPLES  importance samples of D for one roughness: l in n's tangent frame and the
-//                    source lod of each (the same for every texel, since v = n everywhere);
+// Two passes, one per define:
 //   IBL_FILTER       filtered importance sampling (Krivanek & Colbert 2008) of the source's
-//                    mip chain with those samples;
+//                    mip chain with importance samples of D, l in n's tangent frame and the
+//                    source lod of each (the same for every texel, since v = n everywhere:
+//                    made once per mip by bake/ibl/prefilter.py ggx_samples);
 //   IBL_BRUTE        exact sum of the integral over every texel of a small source mip, with
 //                    texel solid angles (used where texels x source texels is small).
 #include "brdf.glsl"
@@ -24,38 +24,7 @@ vec3 cube_dir(int face, float a, float b) {
     return vec3(-a, -b, -1.0);
 }
 
-#if defined(IBL_GEN_SAMPLES)
-
-uniform int sample_count;
-uniform float perceptual_roughness;
-uniform float src_size;  // face size of the source's level 0
-uniform float lod_bias;
-
-layout(std430, binding = 0) writeonly buffer Samples { vec4 samples[]; };  // (l.xyz, lod)
-
-void main() {
-    int i = int(gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 8u);
-    if (i >= sample_count) return;
-    float alpha = brdf_alpha(perceptual_roughness);
-    // Hammersley point (i/N, radical inverse of i in base 2).
-    vec2 xi = vec2(float(i) / float(sample_count), float(bitfieldReverse(uint(i))) * 2.3283064e-10);
-    // GGX inverse CDF in h (Walter et al. 2007, eq. 35): cos^2 = (1 - xi) / (1 + (a^2 - 1) xi).
-    float cos_h = sqrt((1.0 - xi.y) / (1.0 + (alpha * alpha - 1.0) * xi.y));
-    float sin_h = sqrt(max(1.0 - cos_h * cos_h, 0.0));
-    float phi = 2.0 * PI * xi.x;
-    vec3 h = vec3(sin_h * cos(phi), sin_h * sin(phi), cos_h);
-    vec3 l = 2.0 * cos_h * h - vec3(0.0, 0.0, 1.0);  // reflect v = n = +z about h
-    // pdf(l) = D(h) (n.h) / (4 v.h) = D(h) / 4 when v = n (Jacobian of the reflection).
-    float pdf = D_GGX(cos_h, alpha) * 0.25;
-    // Filtered importance sampling: lod = 0.5 log2(Omega_s / Omega_p) with the sample's solid
-    // angle Omega_s = 1 / (N pdf) and Omega_p = 4 / n^2, a texel's solid angle at a face's
-    // centre; IBL_FILTER adds the texel's shrinkage away from the centre per direction.
-    float omega_s = 1.0 / (float(sample_count) * pdf);
-    float lod = 0.5 * log2(omega_s * src_size * src_size * 0.25) + lod_bias;
-    samples[i] = vec4(l, lod);
-}
-
-#elif defined(IBL_FILTER)
+#if defined(IBL_FILTER)
 
 uniform samplerCube source;
 uniform int fine_count;  // samples[0, fine_count) read level 0 wherever they land
