@@ -1,6 +1,7 @@
-"""Bake time of the cabin (preview and final profiles, per step), the no-change re-bake, and
-headless frame time at 1280x720 for each camera preset (baseline: the same view with every
-effect off, so the ratio is what the effects cost)."""
+"""Bake time of the cabin (the preview profile; SEACABIN_BENCH_PROFILES=preview,final adds the
+final one), the no-change re-bake, and headless frame time at 1280x720 for each camera preset
+(baseline: the same view with every effect off, so the ratio is what the effects cost). Per-step
+wall and CPU times against a baseline commit: bench/bench_bake.py."""
 
 from __future__ import annotations
 
@@ -19,7 +20,7 @@ from runtime.renderer import camera_from_preset
 BLEND = Path(__file__).resolve().parent.parent / "assets_src" / "cabin.blend"
 SIZE = (1280, 720)
 FRAMES = 10
-PROFILES = os.environ.get("SEACABIN_BENCH_PROFILES", "preview,final").split(",")
+PROFILES = os.environ.get("SEACABIN_BENCH_PROFILES", "preview").split(",")
 
 
 def _bake_rows(root: Path) -> list[dict]:
