@@ -1,7 +1,7 @@
 """Bake time of the cabin per step, wall and CPU, against a baseline commit in the same run.
 
-Each bake runs in its own process from a clean baked root: this tree's code, and the code of
-BASELINE_COMMIT (`git archive` into a temporary folder, run with the same interpreter and
+Each bake runs in its own process from a clean baked root: a copy of this tree's code, and the
+code of BASELINE_COMMIT (`git archive` into a temporary folder, run with the same interpreter and
 packages), so the ratio compares the two bake pipelines on the same machine at the same
 moment. Wall time is the bake process's clock; CPU time is user + sys of the whole process tree
 (resource.getrusage(RUSAGE_CHILDREN) after the process and its Blender children are reaped), and
@@ -24,6 +24,7 @@ from __future__ import annotations
 import json
 import os
 import resource
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -93,6 +94,24 @@ def _baseline_tree(commit: str, into: Path) -> Path:
     return into
 
 
+def _working_tree(into: Path) -> Path:
+    """A copy of this tree as it is now (tracked and untracked, not ignored files), so edits
+    made while the bench runs do not reach its bakes."""
+    into.mkdir(parents=True)
+    listed = subprocess.run(
+        ["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"],
+        cwd=ROOT,
+        capture_output=True,
+        check=True,
+    ).stdout.split(b"\0")
+    for rel in filter(None, listed):
+        src = ROOT / rel.decode()
+        if src.is_file():
+            (into / rel.decode()).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, into / rel.decode())
+    return into
+
+
 def _rows(profile: str, new: dict, base: dict | None, label: str) -> list[dict]:
     def row(name: str, value: float, unit: str, baseline: float | None) -> dict:
         return {
@@ -122,9 +141,10 @@ def run() -> list[dict]:
     rows = []
     with tempfile.TemporaryDirectory(prefix="seacabin-bench-bake-") as tmp:
         tmp = Path(tmp)
+        new_tree = _working_tree(tmp / "new")
         base_tree = None if commit == "none" else _baseline_tree(commit, tmp / "baseline")
         for profile in profiles:
-            new = _bake_in_process(ROOT, profile, tmp / f"new-{profile}")
+            new = _bake_in_process(new_tree, profile, tmp / f"new-{profile}")
             base = None
             final_base = os.environ.get("SEACABIN_BENCH_FINAL_BASELINE") == "1"
             if base_tree is not None and (profile == "preview" or final_base):
