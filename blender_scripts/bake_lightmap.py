@@ -14,9 +14,8 @@ Their sum is what a white Lambertian surface reflects, E / pi (Cycles' diffuse l
 radiance over albedo), the same unit as the probes' SH9 irradiance. Written as a float32 (h, w,
 3) .npy per pass, rows bottom first (Blender's pixel order).
 
-Job: {"blend", "gltf", "size", "samples", "adaptive_threshold", "adaptive_min_samples",
-"margin", "seed", "threads", "sun", "sky_defaults", "sea", "world_map",
-"out": {"indirect", "direct"}}.
+Job: {"blend", "gltf", "size", "samples", "margin", "seed", "threads", "sun", "sky_defaults",
+"sea", "world_map", "out": {"indirect", "direct"}}.
 """
 
 from __future__ import annotations
@@ -68,13 +67,7 @@ def _target_image(meshes, size: int):
 def _configure(scene, job: dict) -> None:
     scene.render.engine = "CYCLES"
     c = scene.cycles
-    c.device, c.samples = "CPU", int(job["samples"])
-    # Adaptive sampling (0: off): a texel stops once its noise estimate is under the threshold.
-    threshold = float(job.get("adaptive_threshold", 0.0))
-    c.use_adaptive_sampling = threshold > 0.0
-    if threshold > 0.0:
-        c.adaptive_threshold = threshold
-        c.adaptive_min_samples = int(job.get("adaptive_min_samples", 0))  # 0: Cycles' own
+    c.device, c.samples, c.use_adaptive_sampling = "CPU", int(job["samples"]), False
     c.seed, c.use_animated_seed, c.use_denoising = int(job["seed"]), False, False
     c.sample_clamp_direct = c.sample_clamp_indirect = 0.0
     c.max_bounces, c.diffuse_bounces, c.glossy_bounces = 12, 4, 4

@@ -226,6 +226,12 @@ def _setup_cycles(scene, threads: int, ao_distance: float):
     cycles.seed = 0
     cycles.use_animated_seed = False
     cycles.use_denoising = False
+    # Blender's defaults, which the bakes used to take from the .blend: fixed here so that a
+    # .blend's own render settings do not change the maps. (In a bake the threshold does not
+    # act: AO next to a wall came out equally noisy at 0.002, 0.01 and 1.0.)
+    cycles.use_adaptive_sampling = True
+    cycles.adaptive_threshold = 0.01
+    cycles.adaptive_min_samples = 0
     scene.render.threads_mode = "FIXED"
     scene.render.threads = threads
     world, scene.world = scene.world, bpy.data.worlds.new("seacabin-bake-world")
@@ -257,11 +263,6 @@ def bake_materials(scene, objects, job: dict) -> dict[str, dict[str, np.ndarray]
         for image in images.values():
             image.pixels.foreach_set(blank)
         scene.cycles.samples = int(job["ao_samples"] if name == "ao" else job["samples"])
-        threshold = float(job.get("ao_adaptive_threshold", 0.0)) if name == "ao" else 0.0
-        scene.cycles.use_adaptive_sampling = threshold > 0.0
-        if threshold > 0.0:  # occlusion noise only; the other passes have none
-            scene.cycles.adaptive_threshold = threshold
-            scene.cycles.adaptive_min_samples = int(job.get("ao_adaptive_min_samples", 0))
         bpy.ops.object.bake(
             type="EMIT" if emit else name.upper(),
             normal_space="TANGENT",

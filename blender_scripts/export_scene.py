@@ -1,8 +1,7 @@
 """Child job: validate the .blend, prepare its meshes, bake its materials, export glTF 2.0.
 
-Job: {"blend", "out_dir", "maps_dir", "resolution", "samples", "ao_samples",
-"ao_adaptive_threshold", "ao_adaptive_min_samples", "ao_distance", "padding", "merge_distance",
-"threads"}. Writes out_dir/scene.gltf + scene.bin (geometry with the
+Job: {"blend", "out_dir", "maps_dir", "resolution", "samples", "ao_samples", "ao_distance",
+"padding", "merge_distance", "threads"}. Writes out_dir/scene.gltf + scene.bin (geometry with the
 UV map the maps were baked through as TEXCOORD_0, MikkTSpace tangents for it, and the lightmap
 atlas as TEXCOORD_1), and one .npz of
 baked planes per material into maps_dir; the parent turns those into textures and points the

@@ -56,10 +56,6 @@ class Options:
     sky: sky_step.SkyModel = sky_step.SkyModel()
     sea: sky_step.SeaSurface = sky_step.SeaSurface()
     threads: int = 0  # 0: Cycles picks
-    # Cycles adaptive sampling (0: off): texels whose noise estimate is under this stop early,
-    # the rest take `samples`; the denoiser then removes what is left.
-    adaptive_threshold: float = 0.01
-    adaptive_min_samples: int = 16  # before a pixel may stop (0: Cycles' own, 64 at 0.01)
 
 
 PROFILES = {"preview": Options(samples=32), "final": Options()}
@@ -102,8 +98,6 @@ def run(ctx: StepContext, options: Options) -> LightmapData | NoLightmapData:
             seed=options.seed,
             threads=options.threads,
             world_map=options.world_map,
-            adaptive_threshold=options.adaptive_threshold,
-            adaptive_min_samples=options.adaptive_min_samples,
             out=out,
         )
         result = run_blender_script("bake_lightmap", job, Path(ctx.blend))

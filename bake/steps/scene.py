@@ -42,11 +42,7 @@ class Options:
     # Cycles samples for base colour, roughness, metallic, emission and normal: each routes the
     # shader's own value (no light, no random ray), so one sample at the texel centre is exact.
     samples: int = 1
-    ao_samples: int = 128  # Cycles samples for ambient occlusion, at most
-    # Cycles adaptive sampling for AO (0: off): texels with no occluder in reach have no
-    # variance and stop after Cycles' minimum; texels that see one take up to ao_samples.
-    ao_adaptive_threshold: float = 0.01
-    ao_adaptive_min_samples: int = 16  # before a texel may stop (0: Cycles' own, 64 at 0.01)
+    ao_samples: int = 128  # Cycles samples for ambient occlusion
     ao_distance: float = 0.5  # m; contact occlusion only: the probes carry room-scale shadowing
     padding: int = 8  # texels between charts of a fresh xatlas layout
     merge_distance: float = 1e-5  # m; vertices closer than this are one vertex
@@ -135,8 +131,6 @@ def run(ctx: StepContext, options: Options) -> SceneData:
             "resolution": res,
             "samples": options.samples,
             "ao_samples": options.ao_samples,
-            "ao_adaptive_threshold": options.ao_adaptive_threshold,
-            "ao_adaptive_min_samples": options.ao_adaptive_min_samples,
             "ao_distance": options.ao_distance,
             "padding": options.padding,
             "merge_distance": options.merge_distance,
