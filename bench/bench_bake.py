@@ -37,7 +37,10 @@ BLEND = ROOT / "assets_src" / "cabin.blend"
 BASELINE_COMMIT = "701b05e"
 
 # Runs in the timed process with the code under test first on sys.path (its cwd): only the
-# pipeline's public bake() and its on_step callback, which every version of it has.
+# pipeline's public bake(), its on_step callback and each result's seconds, which every version
+# of it has. Steps run one after another here, so a step's CPU is what the process tree used
+# between the previous step's end and its own (a pipeline may announce several steps as
+# running before it runs the first).
 CHILD = r"""
 import json, logging, resource, sys, time
 from pathlib import Path
@@ -50,15 +53,15 @@ def cpu():
     return s.ru_utime + s.ru_stime + c.ru_utime + c.ru_stime
 
 blend, root, profile, out = sys.argv[1:5]
-steps, started = {}, {}
+cpu_at_done, last = {}, [cpu()]
 def on_step(name, state):
-    if state == "running":
-        started[name] = (time.perf_counter(), cpu())
-    elif state == "done":
-        t, c = started[name]
-        steps[name] = {"wall": time.perf_counter() - t, "cpu": cpu() - c}
+    if state == "done":
+        cpu_at_done[name] = cpu() - last[0]
+        last[0] += cpu_at_done[name]
 t0 = time.perf_counter()
-pipeline.bake(Path(blend), Path(root), profile=profile, on_step=on_step)
+report = pipeline.bake(Path(blend), Path(root), profile=profile, on_step=on_step)
+steps = {r.name: {"wall": r.seconds, "cpu": cpu_at_done[r.name]}
+         for r in report.results if not r.cached}
 Path(out).write_text(json.dumps({"wall": time.perf_counter() - t0, "steps": steps,
                                  "code": pipeline.__file__}))
 """
