@@ -15,6 +15,8 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
+from collections.abc import Callable
 from functools import partial
 from pathlib import Path
 
@@ -36,10 +38,35 @@ def _die_with_parent(parent: int) -> None:
         os._exit(1)
 
 
-def run_blender_script(script: str, job: dict, source: Path, timeout: float | None = None) -> dict:
+PROGRESS_TAG = "SEACABIN-PROGRESS "
+LOG_TAG = "SEACABIN-LOG "
+
+
+def _kill_after(proc: subprocess.Popen, timeout: float | None, fired: list) -> threading.Timer:
+    def kill() -> None:
+        fired.append(True)
+        proc.kill()
+
+    timer = threading.Timer(timeout if timeout is not None else 1e9, kill)
+    timer.daemon = True
+    if timeout is not None:
+        timer.start()
+    return timer
+
+
+def run_blender_script(
+    script: str,
+    job: dict,
+    source: Path,
+    timeout: float | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> dict:
     """Run blender_scripts/<script>.py with `job`; return the dict the script wrote as result.
 
     `source` is the file that a failure is reported against when the child gives no better one.
+    The child's stdout is read as it comes: `SEACABIN-PROGRESS f` lines (blender_scripts/job.py)
+    go to `progress`, `SEACABIN-LOG` lines to this log at once, so a long Cycles job shows that
+    it advances. Its stderr (Blender's own noise) goes to a file and only its last line is kept.
     """
     with tempfile.TemporaryDirectory(prefix="seacabin-job-") as tmp:
         job_path = Path(tmp) / "job.json"
@@ -47,35 +74,50 @@ def run_blender_script(script: str, job: dict, source: Path, timeout: float | No
         job_path.write_text(json.dumps(dict(job, result=str(result_path)), indent=1))
         cmd = [sys.executable, str(SCRIPTS / f"{script}.py"), str(job_path)]
         log.debug("blender child: %s", " ".join(cmd))
-        try:
-            proc = subprocess.run(
+        errors = []
+        stdout_tail: list[str] = []
+        timed_out: list[bool] = []
+        with open(Path(tmp) / "stderr.txt", "w+") as stderr:
+            proc = subprocess.Popen(
                 cmd,
-                capture_output=True,
+                stdout=subprocess.PIPE,
+                stderr=stderr,
                 text=True,
-                timeout=timeout,
+                bufsize=1,
                 preexec_fn=partial(_die_with_parent, os.getpid()),
             )
-        except subprocess.TimeoutExpired:
-            raise BakeError(
-                source, f"Blender script {script} timed out after {timeout} s"
-            ) from None
-        errors = []
-        for line in proc.stdout.splitlines():
-            if line.startswith(ERROR_TAG):
-                path, _, problem = line[len(ERROR_TAG) :].partition(": ")
-                errors.append(BakeError(path, problem))
+            timer = _kill_after(proc, timeout, timed_out)
+            try:
+                for line in proc.stdout:
+                    line = line.rstrip("\n")
+                    if line.startswith(PROGRESS_TAG):
+                        if progress is not None:
+                            try:
+                                progress(float(line[len(PROGRESS_TAG) :]))
+                            except ValueError:
+                                pass  # a garbled line moves no bar
+                    elif line.startswith(LOG_TAG):
+                        log.info("%s", line[len(LOG_TAG) :])
+                    elif line.startswith(ERROR_TAG):
+                        path, _, problem = line[len(ERROR_TAG) :].partition(": ")
+                        errors.append(BakeError(path, problem))
+                    elif line.strip():
+                        stdout_tail = [*stdout_tail[-20:], line]
+                returncode = proc.wait()
+            finally:
+                timer.cancel()
+                if proc.poll() is None:  # interrupted while reading: the child goes too
+                    proc.kill()
+                    proc.wait()
+            stderr.seek(0)
+            stderr_lines = stderr.read().strip().splitlines()
+        if timed_out:
+            raise BakeError(source, f"Blender script {script} timed out after {timeout} s")
         if len(errors) == 1:
             raise errors[0]
         if errors:
             raise BakeErrors(errors)
-        if proc.returncode != 0 or not result_path.exists():
-            tail = (proc.stderr.strip().splitlines() or proc.stdout.strip().splitlines() or ["?"])[
-                -1
-            ]
-            raise BakeError(
-                source, f"Blender script {script} failed (exit {proc.returncode}): {tail}"
-            )
-        for line in proc.stdout.splitlines():
-            if line.startswith("SEACABIN-LOG "):
-                log.info("%s", line[len("SEACABIN-LOG ") :])
+        if returncode != 0 or not result_path.exists():
+            tail = (stderr_lines or stdout_tail or ["?"])[-1]
+            raise BakeError(source, f"Blender script {script} failed (exit {returncode}): {tail}")
         return json.loads(result_path.read_text())

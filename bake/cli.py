@@ -1,9 +1,11 @@
-"""seacabin-bake: bake a .blend into baked/<scene>/, or run a standalone tool.
+"""seacabin-bake: bake a .blend into baked/<scene>/, or run one of its other commands.
 
-seacabin-bake SCENE.blend [--out baked] [--profile preview|final] [--only STEP] [--force]
-seacabin-bake env PANORAMA.(hdr|exr) --out DIR [--size N] [--samples N]
-seacabin-bake brdf-lut --size N --out FILE.ktx2
-seacabin-bake fidelity BAKED_SCENE [--blend SCENE.blend] [--out out/fidelity] [--size WxH]
+    seacabin-bake SCENE.blend [options]      short for `seacabin-bake bake SCENE.blend [options]`
+    seacabin-bake COMMAND --help             a command's options, with their defaults
+
+A command is one entry of COMMANDS: its help line, the function that adds its arguments and the
+function that runs it. A command's arguments are added only when that command runs, so the
+imports its defaults need (and --help) stay cheap for the others.
 """
 
 from __future__ import annotations
@@ -12,48 +14,131 @@ import argparse
 import logging
 import sys
 import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from importlib import metadata
 from pathlib import Path
 
 from rich.console import Console
-from rich.logging import RichHandler
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
-from . import pipeline
 from .errors import BakeError
-from .pipeline import DEFAULT_PROFILE, PROFILE_NAMES, bake
 
 log = logging.getLogger("seacabin-bake")
 
+PROG = "seacabin-bake"
 
-def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
-        prog="seacabin-bake",
-        description="Bake a Blender scene into baked/<scene>/ (glTF, textures, lighting data). "
-        "Standalone tools: 'seacabin-bake env --help', 'seacabin-bake brdf-lut --help'.",
-    )
-    p.add_argument("blend", type=Path, help="source scene, e.g. assets_src/cabin.blend")
-    p.add_argument("--out", type=Path, default=Path("baked"), help="baked root (default: baked)")
+
+class HELP_FORMAT(argparse.ArgumentDefaultsHelpFormatter):
+    """Every default in --help, except "None" (an option that is off unless given)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        if action.default is None:
+            return action.help
+        return super()._get_help_string(action)
+
+
+@dataclass(frozen=True)
+class Command:
+    help: str
+    arguments: Callable[[argparse.ArgumentParser], None]
+    run: Callable[[argparse.Namespace], int]  # exit status; BakeError becomes one line, exit 2
+
+
+def version() -> str:
+    try:
+        return metadata.version("seacabin")
+    except metadata.PackageNotFoundError:  # a source tree that was never installed
+        return "unknown"
+
+
+# --- bake -----------------------------------------------------------------------------------
+
+
+def _bake_arguments(p: argparse.ArgumentParser) -> None:
+    from . import pipeline
+    from .pipeline import DEFAULT_PROFILE, PROFILE_NAMES
+
+    # Optional here so that an unknown flag is reported as such, not as a missing .blend.
     p.add_argument(
-        "--profile",
-        choices=PROFILE_NAMES,
-        default=DEFAULT_PROFILE,
-        help="quality of every step (default: %(default)s)",
+        "blend",
+        type=Path,
+        nargs="?",
+        metavar="SCENE.blend",
+        help="source scene, e.g. assets_src/cabin.blend",
+    )
+    p.add_argument("--out", type=Path, default=Path("baked"), help="baked root")
+    p.add_argument(
+        "--profile", choices=PROFILE_NAMES, default=DEFAULT_PROFILE, help="quality of every step"
     )
     p.add_argument(
         "--only", choices=pipeline.step_names(), help="run only this step (and missing inputs)"
     )
     p.add_argument("--force", action="store_true", help="rerun steps even when cached")
-    p.add_argument("-v", "--verbose", action="store_true")
-    return p
+    _verbosity_arguments(p)
 
 
-def _progress_bar(label: str):
-    from rich.progress import Progress
+def _verbosity_arguments(p: argparse.ArgumentParser) -> None:
+    loud = p.add_mutually_exclusive_group()
+    loud.add_argument("-q", "--quiet", action="store_true", help="warnings and errors only")
+    loud.add_argument("-v", "--verbose", action="count", default=0, help="debug lines too")
 
-    bar = Progress(transient=True)
-    task = bar.add_task(label, total=1.0)
-    return bar, lambda fraction: bar.update(task, completed=fraction)
+
+def bake_main(args: argparse.Namespace) -> int:
+    from .console import StepProgress, log_level, setup_logging
+    from .pipeline import bake
+
+    if getattr(args, "blend", None) is None:
+        raise UsageError("bake", "the following arguments are required: SCENE.blend")
+    console = Console(stderr=True)
+    setup_logging(console, log_level(args.quiet, args.verbose))
+    with StepProgress(console, args.quiet) as progress:
+        try:
+            report = bake(
+                args.blend,
+                args.out,
+                profile=args.profile,
+                only=args.only,
+                force=args.force,
+                on_step=progress.on_step,
+                progress_factory=progress.factory,
+            )
+        except BakeError as exc:
+            progress.stop()
+            for line in str(exc).splitlines():  # one line per problem, unwrapped
+                print(f"{PROG}: error: {line}", file=sys.stderr)  # noqa: T201
+            return 2
+        except OSError as exc:  # a full disk, a folder that vanished: the file and the reason
+            progress.stop()
+            where = exc.filename or args.out
+            print(f"{PROG}: error: {where}: {exc.strerror or exc}", file=sys.stderr)  # noqa: T201
+            return 2
+        except KeyboardInterrupt:  # the step's and the publish's partial work is already gone
+            progress.stop()
+            print(f"{PROG}: interrupted; the last published set is intact", file=sys.stderr)  # noqa: T201
+            return 130
+    if args.quiet:
+        return 0
+    if console.is_terminal:  # a log already has each step's summary line
+        table = Table(title=f"bake {args.blend.name} ({args.profile})")
+        for column in ("step", "status", "seconds", "files"):
+            table.add_column(column)
+        for r in report.results:
+            seconds = "-" if r.cached else f"{r.seconds:.1f}"
+            table.add_row(r.name, "cached" if r.cached else "ran", seconds, str(len(r.files)))
+        console.print(table)
+    ran = [r.name for r in report.results if not r.cached]
+    console.print(
+        f"{report.scene_dir}: {'updated' if report.changed else 'unchanged'}; "
+        f"ran {', '.join(ran) if ran else 'no step'}",
+        markup=False,
+        highlight=False,
+        soft_wrap=True,  # one line, however long the path: logs and scripts read it
+    )
+    return 0
+
+
+# --- env, brdf-lut, fidelity ----------------------------------------------------------------
 
 
 # float32 RGBA faces of 2048 px are 400 MB while prefiltering; larger would not fit the memory a
@@ -61,30 +146,32 @@ def _progress_bar(label: str):
 MAX_ENV_SIZE = 2048
 
 
-def _setup_logging() -> None:
+def _tool_logging() -> None:
     if not logging.getLogger().handlers:  # the standalone tools print their one summary line
         logging.basicConfig(level=logging.INFO, format="%(message)s")
 
 
-def env_main(argv: list[str]) -> int:
-    """seacabin-bake env: bake one panorama into an IBL set. Bad input raises BakeError."""
+def _env_arguments(p: argparse.ArgumentParser) -> None:
+    from .ibl.ibl_set import EnvOptions
+
+    defaults = EnvOptions()
+    p.add_argument("panorama", type=Path, help="equirectangular .hdr or .exr (2:1)")
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--size", type=int, default=defaults.size, help="cube face size")
+    p.add_argument("--samples", type=int, default=defaults.samples, help="samples/texel")
+
+
+def _env(args: argparse.Namespace) -> int:
+    """Bake one panorama into an IBL set. Bad input raises BakeError."""
+    from rich.progress import Progress
+
+    from runtime.gl import create_headless_context
+
     from .ibl import cubemap
     from .ibl.ibl_set import EnvOptions, write_ibl_set
     from .ibl.prefilter import MAX_SAMPLES
 
-    defaults = EnvOptions()
-    parser = argparse.ArgumentParser(
-        prog="seacabin-bake env",
-        description="Bake a panorama into an IBL set (bake/ibl/ibl_set.py).",
-    )
-    parser.add_argument("panorama", type=Path, help="equirectangular .hdr or .exr (2:1)")
-    parser.add_argument("--out", type=Path, required=True, help="output folder")
-    parser.add_argument("--size", type=int, default=defaults.size, help="cube face size")
-    parser.add_argument("--samples", type=int, default=defaults.samples, help="samples/texel")
-    args = parser.parse_args(argv)
-    _setup_logging()
-    from runtime.gl import create_headless_context
-
+    _tool_logging()
     if args.size < 1 or args.size & (args.size - 1) or args.size > MAX_ENV_SIZE:
         raise BakeError(
             args.panorama, f"--size {args.size} is not a power of two in 1..{MAX_ENV_SIZE}"
@@ -94,11 +181,16 @@ def env_main(argv: list[str]) -> int:
     t0 = time.perf_counter()
     faces = cubemap.equirect_to_cube(cubemap.read_panorama(args.panorama), args.size)
     ctx = create_headless_context()
-    bar, progress = _progress_bar("prefiltering")
+    bar = Progress(transient=True)
+    task = bar.add_task("prefiltering", total=1.0)
     try:
         with bar:
             info = write_ibl_set(
-                ctx, faces, args.out, EnvOptions(args.size, args.samples), progress
+                ctx,
+                faces,
+                args.out,
+                EnvOptions(args.size, args.samples),
+                lambda fraction: bar.update(task, completed=fraction),
             )
     finally:
         ctx.release()
@@ -107,21 +199,27 @@ def env_main(argv: list[str]) -> int:
     return 0
 
 
-def brdf_lut_main(argv: list[str]) -> int:
-    """seacabin-bake brdf-lut: write the split-sum LUT as a KTX2 file."""
+def env_main(argv: list[str]) -> int:
+    """`seacabin-bake env ARGS`, raising BakeError on bad input (for callers and tests)."""
+    return _env(command_parser("env").parse_args(argv))
+
+
+def _brdf_lut_arguments(p: argparse.ArgumentParser) -> None:
+    from .steps.brdf_lut import Options
+
+    defaults = Options()
+    p.add_argument("--size", type=int, default=defaults.size, help="LUT width and height")
+    p.add_argument("--samples", type=int, default=defaults.samples, help="samples/texel")
+    p.add_argument("--out", type=Path, required=True, help="output .ktx2 file")
+
+
+def _brdf_lut(args: argparse.Namespace) -> int:
     from runtime.gl import create_headless_context
 
     from .ibl.brdf_lut import MAX_SAMPLES as LUT_MAX_SAMPLES
     from .ibl.brdf_lut import compute_brdf_lut, write_brdf_lut
-    from .steps.brdf_lut import Options
 
-    defaults = Options()
-    parser = argparse.ArgumentParser(prog="seacabin-bake brdf-lut")
-    parser.add_argument("--size", type=int, default=defaults.size, help="LUT width and height")
-    parser.add_argument("--samples", type=int, default=defaults.samples, help="samples/texel")
-    parser.add_argument("--out", type=Path, required=True, help="output .ktx2 file")
-    args = parser.parse_args(argv)
-    _setup_logging()
+    _tool_logging()
     if args.size < 1 or not 1 <= args.samples <= LUT_MAX_SAMPLES:
         raise BakeError(args.out, f"--size must be >= 1 and --samples in 1..{LUT_MAX_SAMPLES}")
     ctx = create_headless_context()
@@ -133,100 +231,126 @@ def brdf_lut_main(argv: list[str]) -> int:
     return 0
 
 
-def fidelity_main(argv: list[str]) -> int:
-    """seacabin-bake fidelity: the runtime against Cycles (bake/fidelity.py)."""
-    from . import fidelity
+def _fidelity_arguments(p: argparse.ArgumentParser) -> None:
+    from .fidelity import add_arguments
 
-    return fidelity.main(argv)
-
-
-# subcommands: seacabin-bake env ...
-TOOLS = {"env": env_main, "brdf-lut": brdf_lut_main, "fidelity": fidelity_main}
+    add_arguments(p)
 
 
-def _log_handler(console: Console) -> logging.Handler:
-    """Rich on a terminal; elsewhere (a pipe, a log file, CI) plain lines that are never
-    wrapped, so a path or an error stays on one line."""
-    if console.is_terminal:
-        return RichHandler(console=console, show_time=False, show_path=False)
-    handler = logging.StreamHandler(sys.stderr)
-    handler.setFormatter(logging.Formatter("%(levelname)s %(message)s"))
-    return handler
+def _fidelity(args: argparse.Namespace) -> int:
+    from .fidelity import run_command
+
+    return run_command(args)
+
+
+# --- inspect, validate ----------------------------------------------------------------------
+
+
+def _inspect_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("baked", type=Path, metavar="BAKED_SCENE", help="e.g. baked/cabin")
+    p.add_argument("--json", action="store_true", help="one JSON object instead of text")
+
+
+def _inspect(args: argparse.Namespace) -> int:
+    from .inspect_set import inspect_command
+
+    return inspect_command(args.baked, args.json)
+
+
+def _validate_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("baked", type=Path, metavar="BAKED_SCENE", help="e.g. baked/cabin")
+    p.add_argument("--json", action="store_true", help="one JSON object instead of text")
+
+
+def _validate(args: argparse.Namespace) -> int:
+    from .validate_set import validate_command
+
+    return validate_command(args.baked, args.json)
+
+
+# --- the command table ------------------------------------------------------------------------
+
+COMMANDS: dict[str, Command] = {
+    "bake": Command("bake a .blend into OUT/<scene>/ (the default)", _bake_arguments, bake_main),
+    "env": Command("bake an equirect panorama into an IBL set", _env_arguments, _env),
+    "brdf-lut": Command("write the split-sum BRDF LUT (KTX2)", _brdf_lut_arguments, _brdf_lut),
+    "fidelity": Command(
+        "a baked scene's presets: viewer vs Cycles", _fidelity_arguments, _fidelity
+    ),
+    "inspect": Command("summarise a baked scene", _inspect_arguments, _inspect),
+    "validate": Command("check a baked scene's files, exit 0 or 2", _validate_arguments, _validate),
+}
+
+
+class UsageError(Exception):
+    def __init__(self, command: str | None, message: str) -> None:
+        super().__init__(message)
+        self.command = command
+
+
+def _command_description(name: str) -> str:
+    if name == "bake":
+        return f"Bake a Blender scene into OUT/<scene>/. `{PROG} SCENE.blend` is short for this."
+    return COMMANDS[name].help[0].upper() + COMMANDS[name].help[1:] + "."
+
+
+def parser(command: str | None = None) -> tuple[argparse.ArgumentParser, dict]:
+    """The top-level parser and its subparsers; only `command`'s arguments are added."""
+    p = argparse.ArgumentParser(
+        prog=PROG,
+        description="Bake a Blender scene into baked/<scene>/ (glTF, textures, lighting data), "
+        "or inspect and validate a baked one.",
+        epilog=f"`{PROG} SCENE.blend ...` is short for `{PROG} bake SCENE.blend ...`; "
+        f"`{PROG} COMMAND --help` lists a command's options.",
+        formatter_class=HELP_FORMAT,
+    )
+    p.add_argument("--version", action="version", version=f"%(prog)s {version()}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", title="commands")
+    subparsers = {}
+    for name, cmd in COMMANDS.items():
+        sp = sub.add_parser(
+            name, help=cmd.help, description=_command_description(name), formatter_class=HELP_FORMAT
+        )
+        if name == command:
+            cmd.arguments(sp)
+        subparsers[name] = sp
+    return p, subparsers
+
+
+def command_parser(name: str) -> argparse.ArgumentParser:
+    return parser(name)[1][name]
+
+
+TOP_LEVEL_FLAGS = ("-h", "--help", "--version")
+
+
+def parse_args(argv: list[str]) -> argparse.Namespace:
+    """argv with `bake` put in front when it starts with neither a command nor a top-level flag."""
+    if argv and argv[0] not in COMMANDS and argv[0] not in TOP_LEVEL_FLAGS:
+        first = argv[0]
+        if not first.startswith("-") and not first.endswith(".blend") and not Path(first).exists():
+            top, _ = parser()
+            top.error(f"'{first}' is neither a command ({', '.join(COMMANDS)}) nor a .blend file")
+        argv = ["bake", *argv]
+    top, subparsers = parser(argv[0] if argv else None)
+    if not argv:
+        top.error(f"give a SCENE.blend or a command ({', '.join(COMMANDS)}); see {PROG} --help")
+    args = top.parse_args(argv)
+    args.usage_error = lambda message: subparsers[args.command].error(message)
+    return args
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    if argv and argv[0] in TOOLS:
-        try:
-            return TOOLS[argv[0]](argv[1:])
-        except BakeError as exc:
-            print(f"seacabin-bake: error: {exc}", file=sys.stderr)  # noqa: T201
-            return 2
-    args = _parser().parse_args(argv)
-    console = Console(stderr=True)
-    logging.basicConfig(
-        level=logging.DEBUG if args.verbose else logging.INFO,
-        format="%(message)s",
-        handlers=[_log_handler(console)],
-    )
-    columns = (
-        TextColumn("{task.description:>10}"),
-        BarColumn(),
-        TextColumn("{task.percentage:>3.0f}%"),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-    )
-    with Progress(*columns, console=console, transient=True) as progress:
-        tasks: dict[str, int] = {}
-
-        def progress_factory(step: str):
-            tasks[step] = progress.add_task(step, total=1.0)
-            return lambda fraction: progress.update(tasks[step], completed=fraction)
-
-        def on_step(step: str, state: str) -> None:
-            if state == "done" and step in tasks:
-                progress.update(tasks[step], completed=1.0)
-
-        try:
-            report = bake(
-                args.blend,
-                args.out,
-                profile=args.profile,
-                only=args.only,
-                force=args.force,
-                on_step=on_step,
-                progress_factory=progress_factory,
-            )
-        except BakeError as exc:
-            progress.stop()
-            for line in str(exc).splitlines():  # one line per problem, unwrapped
-                print(f"seacabin-bake: error: {line}", file=sys.stderr)  # noqa: T201
-            return 2
-        except OSError as exc:  # a full disk, a folder that vanished: the file and the reason
-            progress.stop()
-            where = exc.filename or args.out
-            print(f"seacabin-bake: error: {where}: {exc.strerror or exc}", file=sys.stderr)  # noqa: T201
-            return 2
-        except KeyboardInterrupt:  # the step's and the publish's partial work is already gone
-            progress.stop()
-            print("seacabin-bake: interrupted; the last published set is intact", file=sys.stderr)  # noqa: T201
-            return 130
-    table = Table(title=f"bake {args.blend.name} ({args.profile})")
-    for column in ("step", "status", "seconds", "files"):
-        table.add_column(column)
-    for r in report.results:
-        status = "cached" if r.cached else "ran"
-        table.add_row(r.name, status, "-" if r.cached else f"{r.seconds:.1f}", str(len(r.files)))
-    console.print(table)
-    ran = [r.name for r in report.results if not r.cached]
-    console.print(
-        f"{report.scene_dir}: {'updated' if report.changed else 'unchanged'}; "
-        f"ran {', '.join(ran) if ran else 'no step'}",
-        markup=False,
-        highlight=False,
-        soft_wrap=True,  # one line, however long the path: logs and scripts read it
-    )
-    return 0
+    args = parse_args(argv)
+    try:
+        return COMMANDS[args.command].run(args)
+    except UsageError as exc:
+        args.usage_error(str(exc))  # exits 2 with the command's usage line
+    except BakeError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)  # noqa: T201
+        return 2
+    return 2
 
 
 if __name__ == "__main__":

@@ -268,19 +268,21 @@ def format_table(results: list[PresetResult]) -> str:
     return "\n".join(lines)
 
 
-def main(argv: list[str]) -> int:
-    p = argparse.ArgumentParser(prog="seacabin-bake fidelity", description=__doc__.split("\n")[0])
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """`seacabin-bake fidelity`'s arguments (bake/cli.py shows their defaults)."""
     p.add_argument("baked", type=Path, help="a baked scene, e.g. baked/cabin")
     p.add_argument("--blend", type=Path, help="its .blend (default: assets_src/<scene>.blend)")
-    p.add_argument("--out", type=Path, default=Path("out/fidelity"))
-    p.add_argument("--size", default="480x270", help="WxH (default 480x270)")
-    p.add_argument("--samples", type=int, default=Options.samples)
-    args = p.parse_args(argv)
+    p.add_argument("--out", type=Path, default=Path("out/fidelity"), help="output folder")
+    p.add_argument("--size", default="480x270", help="WxH of every frame")
+    p.add_argument("--samples", type=int, default=Options.samples, help="Cycles samples")
+
+
+def run_command(args: argparse.Namespace) -> int:
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     try:
         w, h = (int(v) for v in args.size.lower().split("x"))
     except ValueError:
-        p.error(f"--size must be WxH, not {args.size!r}")
+        raise BakeError(args.baked, f"--size must be WxH, not {args.size!r}") from None
     blend = args.blend or Path("assets_src") / f"{args.baked.name}.blend"
     try:
         results = run_fidelity(

@@ -31,6 +31,7 @@ import shutil
 import time
 import uuid
 from collections.abc import Callable
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
@@ -177,29 +178,66 @@ def _load_cached(cache_dir: Path, name: str, key: str, options) -> StepResult | 
     return StepResult(name, key, cache_dir, files, data, dataclasses.asdict(options), cached=True)
 
 
+class _LoggedPaths(logging.Filter):
+    """Log lines name a step's files as they are named in the baked set, not by the step's
+    temporary work folder (a new name every run), and the .blend by its source path, not by
+    the snapshot the bake reads: a log then reads the same from one bake to the next."""
+
+    def __init__(self, replacements: list[tuple[str, str]]) -> None:
+        super().__init__()
+        self.replacements = replacements
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        message = original = record.getMessage()
+        for old, new in self.replacements:
+            message = message.replace(old, new)
+        if message != original:
+            record.msg, record.args = message, None
+        return True
+
+
+@contextmanager
+def _paths_in_log(replacements: list[tuple[str, str]]):
+    handlers = list(logging.getLogger().handlers)
+    rewrite = _LoggedPaths(replacements)
+    for handler in handlers:
+        handler.addFilter(rewrite)
+    try:
+        yield
+    finally:
+        for handler in handlers:
+            handler.removeFilter(rewrite)
+
+
 def _run_step(module, ctx_args: dict, options, key: str, cache_root: Path) -> StepResult:
     cache_dir = cache_root / module.NAME / key
     tmp = cache_root / module.NAME / f".tmp-{uuid.uuid4().hex}"
     tmp.mkdir(parents=True)
     t0 = time.perf_counter()
-    try:
-        record = module.run(StepContext(out_dir=tmp, **ctx_args), options)
-        if not dataclasses.is_dataclass(record) or getattr(record, "STEP", None) != module.NAME:
-            where = f"bake/steps/{module.NAME}.py"
-            raise TypeError(f"{where}: run() must return its record from runtime/contract.py")
-        data = encode(record)
-        files = _hash_tree(tmp)
-        step_cache.write_record(tmp, key, files, data)
-        if cache_dir.exists():
-            shutil.rmtree(cache_dir)
-        os.replace(tmp, cache_dir)  # a step's result appears whole or not at all
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp, ignore_errors=True)
+    with _paths_in_log([(f"{tmp}/", ""), (str(tmp), module.NAME)]):
+        try:
+            record = module.run(StepContext(out_dir=tmp, **ctx_args), options)
+            if not dataclasses.is_dataclass(record) or getattr(record, "STEP", None) != module.NAME:
+                where = f"bake/steps/{module.NAME}.py"
+                raise TypeError(f"{where}: run() must return its record from runtime/contract.py")
+            data = encode(record)
+            files = _hash_tree(tmp)
+            step_cache.write_record(tmp, key, files, data)
+            if cache_dir.exists():
+                shutil.rmtree(cache_dir)
+            os.replace(tmp, cache_dir)  # a step's result appears whole or not at all
+        finally:
+            if tmp.exists():
+                shutil.rmtree(tmp, ignore_errors=True)
     seconds = time.perf_counter() - t0
     return StepResult(
         module.NAME, key, cache_dir, files, data, dataclasses.asdict(options), False, seconds
     )
+
+
+def _files_summary(result: StepResult) -> str:
+    size = sum((result.dir / rel).stat().st_size for rel in result.files)
+    return f"{len(result.files)} files, {size / 1e6:.2f} MB"
 
 
 def build_manifest(scene: str, profile: str, blend: Path, blend_sha: str, results) -> dict:
@@ -241,13 +279,19 @@ def bake(
     of different scenes run side by side and never touch each other's files.
     """
     blend, baked_root = Path(blend), Path(baked_root)
+    if blend.is_dir():
+        hint = ""
+        if (blend / "manifest.json").exists():
+            hint = f" (a baked set: `seacabin-bake inspect {blend}` shows what it holds)"
+        raise BakeError(blend, f"is a folder, not a .blend file{hint}")
     if not blend.is_file():
         raise BakeError(blend, "file not found")
     check_scene_name(blend.stem, blend)
     with scene_lock(baked_root, blend.stem), blend_snapshot(blend) as snapshot:
-        return _bake_locked(
-            blend, snapshot, baked_root, profile, only, force, on_step, progress_factory
-        )
+        with _paths_in_log([(str(snapshot), str(blend)), (snapshot.name, blend.name)]):
+            return _bake_locked(
+                blend, snapshot, baked_root, profile, only, force, on_step, progress_factory
+            )
 
 
 def _bake_locked(
@@ -281,6 +325,7 @@ def _bake_locked(
         rerun = force and (only is None or only == name)
         if cached is not None and not rerun:
             results[name] = cached
+            log.info("%s: cached, %s", name, _files_summary(cached))
             if on_step:
                 on_step(name, "cached")
             continue
@@ -294,7 +339,8 @@ def _bake_locked(
             deps={d: results[d] for d in module.DEPENDS},
             progress=progress_factory(name) if progress_factory else (lambda f: None),
         )
-        results[name] = _run_step(module, ctx_args, options, key, cache_root)
+        results[name] = result = _run_step(module, ctx_args, options, key, cache_root)
+        log.info("%s: ran in %.1f s, %s", name, result.seconds, _files_summary(result))
         if on_step:
             on_step(name, "done")
     report.results = list(results.values())

@@ -27,7 +27,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 import bpy  # noqa: E402
 import numpy as np  # noqa: E402
-from job import JobError, main, open_blend, report  # noqa: E402
+from job import CyclesPasses, JobError, main, open_blend, report  # noqa: E402
 from render_environment import add_sea, build_world, resolve_sky  # noqa: E402
 
 UV_NAME = "seacabin_lightmap"
@@ -100,11 +100,14 @@ def run(job: dict) -> dict:
     _configure(scene, job)
     image = _target_image(meshes, int(job["size"]))
     lights = [ob for ob in scene.objects if ob.type == "LIGHT"]
+    passes = CyclesPasses(2)
     _bake(scene, meshes, image, {"INDIRECT"}, job["out"]["indirect"])
+    passes.finished()
     report(f"lightmap: indirect pass over {len(meshes)} meshes, {image.size[0]}² texels")
     for ob in lights:  # the runtime's own direct light: not in the direct pass
         ob.hide_render = True
     _bake(scene, meshes, image, {"DIRECT"}, job["out"]["direct"])
+    passes.finished()
     report(f"lightmap: direct sky and emission pass ({len(lights)} lights hidden)")
     return {"meshes": [ob.name for ob in meshes], "lights_hidden": [ob.name for ob in lights]}
 

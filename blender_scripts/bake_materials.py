@@ -17,6 +17,7 @@ start at alpha 0 and a bake writes alpha 1 into the texels it covers.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -233,9 +234,11 @@ def _setup_cycles(scene, threads: int, ao_distance: float):
     return world
 
 
-def bake_materials(scene, objects, job: dict) -> dict[str, dict[str, np.ndarray]]:
+def bake_materials(
+    scene, objects, job: dict, on_pass: Callable[[], None] = lambda: None
+) -> dict[str, dict[str, np.ndarray]]:
     """Bake every used material; return material name -> pass -> top-down (H, W, C) float32,
-    plus 'coverage' (H, W) bool."""
+    plus 'coverage' (H, W) bool. `on_pass` is called after each of the len(PASSES) bakes."""
     res = int(job["resolution"])
     world = _setup_cycles(scene, int(job.get("threads", 2)), float(job["ao_distance"]))
     warnings: dict[str, list[str]] = {}
@@ -276,6 +279,7 @@ def bake_materials(scene, objects, job: dict) -> dict[str, dict[str, np.ndarray]
             f"baked {name} for {len(maps)} materials at {res}², {scene.cycles.samples} samples: "
             f"{time.perf_counter() - t0:.1f} s"
         )
+        on_pass()
     for mat, warn in sorted(warnings.items()):
         for w in sorted(set(warn)):
             report(f"material '{mat}': {w}")

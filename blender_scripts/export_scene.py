@@ -7,8 +7,11 @@ atlas as TEXCOORD_1), and one .npz of
 baked planes per material into maps_dir; the parent turns those into textures and points the
 glTF materials at them (bake/steps/scene.py).
 
-Lights are exported radiometrically (COMPAT): the sun's intensity is its irradiance in W/m²,
-a point or spot lamp's is its radiant intensity P/(4π) in W/sr: the units Cycles renders with.
+Lights are exported in the units KHR_lights_punctual specifies (the exporter's SPEC mode, also
+its importer's default): the sun's intensity is its illuminance, E W/m² x 683 lm/W in lux, a
+point or spot lamp's its luminous intensity P/(4π) x 683 in candela. Any glTF tool, and
+Blender's importer as it comes, reads back the source's watts and W/m²; the runtime divides by
+683 once on reading (runtime/gltf_model.py LUMENS_PER_WATT).
 """
 
 from __future__ import annotations
@@ -20,9 +23,9 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).parent))
 
 import bpy  # noqa: E402
-from bake_materials import bake_materials, save_maps  # noqa: E402
+from bake_materials import PASSES, bake_materials, save_maps  # noqa: E402
 from contract import use_render_levels  # noqa: E402
-from job import JobError, main, open_blend, report  # noqa: E402
+from job import CyclesPasses, JobError, main, open_blend, report  # noqa: E402
 from markers import read_markers  # noqa: E402
 from prepare_meshes import (  # noqa: E402
     GEOMETRY,
@@ -81,7 +84,8 @@ def run(job: dict) -> dict:
             objects, float(job["lightmap_texels_per_metre"]), int(job["lightmap_padding"]), blend
         )
     t2 = time.perf_counter()
-    maps = bake_materials(scene, objects, job)
+    passes = CyclesPasses(len(PASSES) + 1)  # the material bakes, then the glTF export
+    maps = bake_materials(scene, objects, job, passes.finished)
     files = save_maps(maps, Path(job["maps_dir"]))
     t3 = time.perf_counter()
     plain_materials(objects)
@@ -97,8 +101,9 @@ def run(job: dict) -> dict:
         export_tangents=True,
         export_yup=True,
         export_apply=True,
-        export_import_convert_lighting_mode="COMPAT",
+        export_import_convert_lighting_mode="SPEC",
     )
+    passes.finished()
     t4 = time.perf_counter()
     report(
         f"{len(objects)} meshes: open + cleanup {t1 - t0:.1f} s, UVs {t2 - t1:.1f} s, "

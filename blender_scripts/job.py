@@ -7,6 +7,7 @@ its error message; other exceptions are reported against the job's source file.
 from __future__ import annotations
 
 import json
+import re
 import sys
 import traceback
 from collections.abc import Callable
@@ -31,6 +32,45 @@ class ContractError(JobError):
 def report(message: str) -> None:
     """A log line the parent shows in its own log."""
     print(f"SEACABIN-LOG {message}", flush=True)
+
+
+def progress(fraction: float) -> None:
+    """The job's progress, 0..1: bake/blender.py turns the line into the parent's bar."""
+    print(f"SEACABIN-PROGRESS {min(max(fraction, 0.0), 1.0):.4f}", flush=True)
+
+
+_SAMPLE = re.compile(r"Sample (\d+)/(\d+)")
+
+
+class CyclesPasses:
+    """Progress over a job's Cycles passes (renders and bakes), each counted as one share.
+
+    Within a render the samples come from Blender's render_stats handler ("Sample 12/64");
+    a bake reports nothing until it ends (Cycles' bake progress reaches no Python hook), so it
+    moves the bar when done. Create it after the .blend is opened: opening a file drops the
+    handlers.
+    """
+
+    def __init__(self, total: int) -> None:
+        import bpy
+
+        self.total, self.done, self._shown = max(int(total), 1), 0, -1.0
+        bpy.app.handlers.render_stats.append(self._on_stats)
+
+    def _on_stats(self, text, *_args) -> None:
+        found = _SAMPLE.search(str(text))
+        if found and int(found[2]) > 0:
+            self._show((self.done + min(int(found[1]) / int(found[2]), 1.0)) / self.total)
+
+    def _show(self, fraction: float) -> None:
+        if fraction - self._shown >= 0.005 or fraction >= 1.0:  # at most ~200 lines a job
+            self._shown = fraction
+            progress(fraction)
+
+    def finished(self) -> None:
+        """One pass (a render or a bake) is done."""
+        self.done = min(self.done + 1, self.total)
+        self._show(self.done / self.total)
 
 
 def open_blend(path: str):

@@ -23,7 +23,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).parent))
 
 import bpy  # noqa: E402
-from job import JobError, main, open_blend, report  # noqa: E402
+from job import CyclesPasses, JobError, main, open_blend, report  # noqa: E402
 from mathutils import Vector  # noqa: E402 - importable only once bpy is loaded
 from sun_disc import disc_irradiance  # noqa: E402
 
@@ -227,10 +227,13 @@ def run_sky(job: dict) -> dict:
     add_sun_lamp(scene.collection, job["sun"])
     add_panorama_camera(scene).location = pos
     scene.world = build_world(settings, job["sun"], False, job["render"]["world_map"])
+    passes = CyclesPasses(2 if job["files"].get("display") else 1)
     render(scene, job["files"]["ibl"])
+    passes.finished()
     if job["files"].get("display"):
         scene.world = build_world(settings, job["sun"], True, job["render"]["world_map"])
         render(scene, job["files"]["display"])
+        passes.finished()
     return {"sky": settings}
 
 
@@ -250,10 +253,12 @@ def run_probes(job: dict) -> dict:
     if job["sea"] is not None:
         add_sea(scene.collection, job["sea"], (cx, cy))
     camera = add_panorama_camera(scene)
+    passes = CyclesPasses(len(probes))
     for probe in probes:
         camera.location = probe["position"]
         render(scene, probe["file"])
-        report(f"probe {probe['name']}: {probe['file']}")
+        passes.finished()
+        report(f"probe {probe['name']}: {Path(probe['file']).name}")
     return {"sky": settings}
 
 

@@ -20,7 +20,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).parent))
 
 import bpy  # noqa: E402
-from job import JobError, main, open_blend, report  # noqa: E402
+from job import CyclesPasses, JobError, main, open_blend, report  # noqa: E402
 from mathutils import Matrix, Vector  # noqa: E402 - importable only once bpy is loaded
 from render_environment import add_sea, build_world, configure_cycles, resolve_sky  # noqa: E402
 
@@ -66,6 +66,7 @@ def run(job: dict) -> dict:
     scene.world = build_world(settings, job["sun"], True, job["render"]["world_map"])
     if job["sea"] is not None:  # no sea marker: no sea
         add_sea(scene.collection, job["sea"], job["sea_centre"])
+    passes = CyclesPasses(len(job["cameras"]))
     for cam in job["cameras"]:
         scene.camera = add_camera(scene, cam)
         Path(cam["exr"]).parent.mkdir(parents=True, exist_ok=True)
@@ -74,6 +75,7 @@ def run(job: dict) -> dict:
         if not Path(cam["exr"]).is_file():
             raise JobError(cam["exr"], "Cycles wrote no image")
         save_display(scene, cam["png"], job["exposure"])
+        passes.finished()
         report(f"fidelity reference {cam['name']}: {cam['exr']}")
     return {"sky": settings, "view_transform": VIEW_TRANSFORM}
 

@@ -82,9 +82,9 @@ class Light:
     name: str
     type: str  # point | spot | directional
     color: tuple[float, float, float]
-    intensity: (
-        float  # W/sr for point/spot, W/m^2 for directional (see blender_scripts/export_scene.py)
-    )
+    # Radiometric, as Cycles renders: W/sr for point/spot, W/m^2 for directional. The glTF holds
+    # KHR_lights_punctual's candela and lux; _light divides by LUMENS_PER_WATT once.
+    intensity: float
     position: np.ndarray
     direction: np.ndarray  # direction the light travels (spot, directional)
     range: float | None = None
@@ -304,6 +304,11 @@ def _material(reader: _Reader, m: pygltflib.Material, index: int) -> Material:
     )
 
 
+# KHR_lights_punctual's photometric units to radiometric ones: Blender's glTF exporter and
+# importer (SPEC mode) and the extension's examples use 683 lm/W, the luminous efficacy at 555 nm.
+LUMENS_PER_WATT = 683.0
+
+
 def _light(spec, index: int, name: str, world: np.ndarray) -> Light:
     spec = _dict(spec)
     what = f"KHR_lights_punctual light {index}"
@@ -317,7 +322,7 @@ def _light(spec, index: int, name: str, world: np.ndarray) -> Light:
         name=spec["name"] if isinstance(spec.get("name"), str) else name,
         type=spec["type"],
         color=tuple(_floats(spec.get("color"), 3, f"{what} color") or (1.0, 1.0, 1.0)),
-        intensity=_factor(spec.get("intensity"), 1.0, f"{what} intensity"),
+        intensity=_factor(spec.get("intensity"), 1.0, f"{what} intensity") / LUMENS_PER_WATT,
         position=world[:3, 3].copy(),
         direction=travel / norm if norm > 1e-12 else np.array([0.0, -1.0, 0.0]),
         range=None if light_range is None else _factor(light_range, 0.0, f"{what} range"),

@@ -203,5 +203,5 @@ def read_panorama(path: Path | str) -> np.ndarray:
     pixels = np.ascontiguousarray(pixels[:, :, :3], dtype=np.float32)
     if not np.all(np.isfinite(pixels)):
         raise BakeError(path, "panorama holds NaN or infinite values")
-    log.info("read %s: %dx%d", path, w, h)
+    log.debug("read %s: %dx%d", path, w, h)  # the step that reads it has the summary line
     return pixels

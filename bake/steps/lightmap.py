@@ -100,7 +100,9 @@ def run(ctx: StepContext, options: Options) -> LightmapData | NoLightmapData:
             world_map=options.world_map,
             out=out,
         )
-        result = run_blender_script("bake_lightmap", job, Path(ctx.blend))
+        result = run_blender_script(
+            "bake_lightmap", job, Path(ctx.blend), progress=lambda f: ctx.progress(0.9 * f)
+        )
         ctx.progress(0.9)
         indirect, direct = (np.load(out[k]).astype(np.float32) for k in ("indirect", "direct"))
     light = indirect + direct

@@ -103,7 +103,9 @@ def run(ctx: StepContext, options: Options) -> ProbesData:
             for e in out
         ],
     )
-    result = run_blender_script("render_environment", job, Path(ctx.blend))
+    result = run_blender_script(
+        "render_environment", job, Path(ctx.blend), progress=lambda f: ctx.progress(0.95 * f)
+    )
     for e in out:
         if not (ctx.out_dir / e.file).is_file():
             raise BakeError(ctx.out_dir / e.file, "Cycles wrote no probe panorama")

@@ -138,7 +138,9 @@ def run(ctx: StepContext, options: Options) -> SceneData:
             "lightmap_texels_per_metre": options.lightmap_texels_per_metre,
             "lightmap_padding": options.lightmap_padding,
         }
-        result = run_blender_script("export_scene", job, Path(ctx.blend))
+        result = run_blender_script(
+            "export_scene", job, Path(ctx.blend), progress=lambda f: ctx.progress(0.9 * f)
+        )
         ctx.progress(0.9)
         textures = write_textures(Path(tmp), result["maps"], ctx.out_dir, options.bits)
     markers = ctx.deps["markers"].data if "markers" in ctx.deps else None
@@ -147,7 +149,7 @@ def run(ctx: StepContext, options: Options) -> SceneData:
     tangents = fix_tangents(ctx.out_dir / SceneData.GLTF)
     return SceneData(
         gltf=SceneData.GLTF,
-        light_units="radiometric: sun W/m^2, lamps W/sr",
+        light_units="KHR_lights_punctual: sun lux, lamps candela (683 lm/W)",
         materials={m: MaterialFiles(**vars(t)) for m, t in sorted(textures.items())},
         untextured_materials=tuple(untextured),
         zero_tangents_replaced=tangents,

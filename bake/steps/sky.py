@@ -213,7 +213,9 @@ def run(ctx: StepContext, options: Options) -> SkyData:
         position=gltf_to_blender(position),
         files={k: str(ctx.out_dir / v) if v else None for k, v in files.items()},
     )
-    result = run_blender_script("render_environment", job, Path(ctx.blend))
+    result = run_blender_script(
+        "render_environment", job, Path(ctx.blend), progress=lambda f: ctx.progress(0.9 * f)
+    )
     ctx.progress(0.9)
     for rel in filter(None, files.values()):  # pixels only: Cycles stamps render time and date
         write_exr(ctx.out_dir / rel, read_panorama(ctx.out_dir / rel))

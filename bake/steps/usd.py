@@ -13,8 +13,9 @@ cameras, look down local -Z with +Y up. UsdLux leaves light units to the rendere
 written are the ones Blender's USD importer reads back as the source's watts (normalize on):
 a point or spot lamp of P watts has intensity P / pi, a sun of E W/m² intensity E / 4 and
 `angle` half its angular diameter in degrees; a spot's cone angle is its half angle and its
-softness Blender's blend (1 - inner / outer). The glTF holds radiant intensity I = P / (4 pi)
-W/sr for lamps and E for the sun (blender_scripts/export_scene.py). A camera keeps the glTF's
+softness Blender's blend (1 - inner / outer). The glTF holds candela and lux
+(blender_scripts/export_scene.py); runtime/gltf_model.py reads them back as radiant intensity
+I = P / (4 pi) W/sr for lamps and E W/m² for the sun, the units used here. A camera keeps the glTF's
 vertical field of view on a 24 mm-high aperture (apertures and focal length in tenths of a
 scene unit, as UsdGeom.Camera specifies).
 

@@ -58,3 +58,43 @@ def test_killing_the_bake_kills_its_blender_child(tmp_path):
     finally:
         if _alive(child):
             os.kill(child, signal.SIGKILL)
+
+
+# A child that reports half its progress, then waits for the parent to have seen it: a parent
+# that reads the child's stdout only at its end never sees the line in time, and the child
+# fails after its wait.
+WAITING = """
+import sys, time, json
+from pathlib import Path
+go = Path(sys.argv[0]).with_name("go")
+print("SEACABIN-PROGRESS 0.5", flush=True)
+print("SEACABIN-LOG half way", flush=True)
+for _ in range(400):
+    if go.exists():
+        break
+    time.sleep(0.05)
+else:
+    sys.exit(3)
+print("SEACABIN-PROGRESS 1.0", flush=True)
+job = json.loads(Path(sys.argv[1]).read_text())
+Path(job["result"]).write_text("{}")
+"""
+
+
+def test_progress_reaches_the_parent_while_the_child_runs(tmp_path, monkeypatch, caplog):
+    import logging
+
+    import bake.blender as blender
+
+    (tmp_path / "waiting.py").write_text(WAITING)
+    monkeypatch.setattr(blender, "SCRIPTS", tmp_path)
+    seen = []
+
+    def progress(fraction):
+        seen.append(fraction)
+        (tmp_path / "go").touch()
+
+    with caplog.at_level(logging.INFO, logger="bake.blender"):
+        assert blender.run_blender_script("waiting", {}, Path("x.blend"), 60, progress) == {}
+    assert seen == [0.5, 1.0]
+    assert [r.getMessage() for r in caplog.records] == ["half way"]

@@ -130,7 +130,7 @@ def test_validation_passes_and_can_fail(baked, tmp_path):
 def test_blender_reads_back_the_cabins_lights_and_cameras(baked_cabin):
     cmd = [
         sys.executable,
-        str(FIXTURES / "usd_roundtrip.py"),
+        str(FIXTURES / "reimport_roundtrip.py"),
         str(ROOT / "assets_src" / "cabin.blend"),
     ]
     proc = subprocess.run(
@@ -138,7 +138,7 @@ def test_blender_reads_back_the_cabins_lights_and_cameras(baked_cabin):
     )
     assert proc.returncode == 0, proc.stderr[-2000:]
     both = json.loads(proc.stdout.strip().splitlines()[-1])
-    source, usd = both["source"], both["usd"]
+    source, usd = both["source"], both["imported"]
     assert source["lights"].keys() == usd["lights"].keys() and len(source["lights"]) == 3
     for name, want in source["lights"].items():
         got = usd["lights"][name]

@@ -51,6 +51,9 @@ NORMAL_SCALE = 0.8  # glTF normalTexture.scale: multiplies the map's x and y
 STRIPES = ((0.0, SLOPE, 1.0), (0.0, -SLOPE, 1.0), (SLOPE, 0.0, 1.0), (0.0, 0.0, 1.0))
 SPHERE = {"center": (1.1, 0.45, 1.1), "radius": 0.45, "color": (0.95, 0.64, 0.54)}
 SPHERE_ROUGHNESS, SPHERE_METALLIC = 0.5, 1.0
+# The lamps' intensities below are radiometric (W/sr), the reference's unit; the glTF holds
+# KHR_lights_punctual's candela at the 683 lm/W Blender's glTF exporter uses.
+CANDELA_PER_W_SR = 683.0
 POINT = {"position": (-0.8, 0.5, -1.9), "color": (1.0, 0.9, 0.8), "intensity": 4.0}
 SPOT = {
     "position": (0.8, 2.0, -0.4),
@@ -161,12 +164,12 @@ def write_gltf(root: Path) -> None:
                     {
                         "type": "point",
                         "color": list(POINT["color"]),
-                        "intensity": POINT["intensity"],
+                        "intensity": POINT["intensity"] * CANDELA_PER_W_SR,
                     },
                     {
                         "type": "spot",
                         "color": list(SPOT["color"]),
-                        "intensity": SPOT["intensity"],
+                        "intensity": SPOT["intensity"] * CANDELA_PER_W_SR,
                         "spot": {"innerConeAngle": SPOT["inner"], "outerConeAngle": SPOT["outer"]},
                     },
                 ]
