@@ -16,12 +16,17 @@ SIZE ?= 1280x720
 CAMERA ?= interior
 FIDELITY_SIZE ?= 480x270
 
-.PHONY: help setup scene bake run render fidelity test test-shuffled bench lint fuzz mutants clean
+.PHONY: help system setup scene bake run render fidelity test test-shuffled bench lint fuzz mutants clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-14s %s\n", $$1, $$2}'
 
-$(BIN)/.installed: pyproject.toml
+# The system packages first (Python 3.11, EGL/Mesa, Xvfb, Node.js): installed with apt-get where
+# this can (root or sudo without a password), else one line with the command to run.
+system: ## check the system packages, installing what is missing where it can
+	@PYTHON=$(PYTHON) tools/check_system.sh
+
+$(BIN)/.installed: pyproject.toml | system
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
 	$(BIN)/pip install -q -e '.[dev]'
@@ -33,7 +38,7 @@ $(VALIDATOR):
 	npm install --silent --no-audit --no-fund --no-save --no-package-lock \
 		--prefix .cache-node gltf-validator@2.0.0-dev.3.10
 
-setup: $(BIN)/.installed ## create .venv (Python 3.11) and install; quick when nothing changed
+setup: $(BIN)/.installed ## check the system packages, create .venv (Python 3.11, ~2 GB) and install
 
 scene: setup ## rebuild assets_src/cabin.blend and gallery.blend from blender_scripts/build_*.py
 	$(BIN)/python blender_scripts/build_cabin.py assets_src/cabin.blend

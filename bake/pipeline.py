@@ -321,6 +321,7 @@ def _bake_locked(
         if any(d not in results for d in module.DEPENDS):
             continue
         key = _step_key(module, options, blend_sha, results)
+        log.debug("%s: key %s", name, key)
         cached = _load_cached(cache_root / name / key, name, key, options)
         rerun = force and (only is None or only == name)
         if cached is not None and not rerun:

@@ -42,12 +42,35 @@ def _non_negative(text: str) -> float:
     return value
 
 
+class _HelpFormat(argparse.ArgumentDefaultsHelpFormatter):
+    """Every default in --help, except "None" (an option that is off unless given)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        if action.default is None:
+            return action.help
+        return super()._get_help_string(action)
+
+
+def version() -> str:
+    from importlib import metadata
+
+    try:
+        return metadata.version("seacabin")
+    except metadata.PackageNotFoundError:  # a source tree that was never installed
+        return "unknown"
+
+
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="seacabin-view", description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(
+        prog="seacabin-view", description=__doc__.split("\n")[0], formatter_class=_HelpFormat
+    )
+    p.add_argument("--version", action="version", version=f"%(prog)s {version()}")
     p.add_argument("--baked", type=Path, default=Path("baked/cabin"), help="baked scene folder")
     p.add_argument("--render", type=Path, metavar="OUT.png", help="render one frame headless")
     p.add_argument("--camera", help="camera preset name (default: the first preset)")
-    p.add_argument("--size", type=_size, default=(1280, 720), metavar="WxH")
+    p.add_argument(
+        "--size", type=_size, default="1280x720", metavar="WxH", help="frame or window size"
+    )
     p.add_argument("--time", type=float, default=0.0, help="scene time in seconds (ocean)")
     p.add_argument("--flythrough", type=Path, metavar="DIR", help="write flythrough frames")
     p.add_argument("--frames", type=int, default=48, help="flythrough frame count")
@@ -59,11 +82,19 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--fps", type=float, default=30.0, help="recording frame rate")
     p.add_argument("--exposure", type=float, default=Settings.exposure, help="exposure in EV")
     p.add_argument("--no-ibl", action="store_true", help="constant ambient instead of IBL")
-    p.add_argument("--shadows", choices=SHADOW_MODES, default=Settings.shadows)
-    p.add_argument("--shadow-kernel", type=int, default=Settings.shadow_kernel, metavar="TAPS")
-    p.add_argument("--no-mirror", action="store_true")
-    p.add_argument("--no-ocean", action="store_true")
-    p.add_argument("--no-fog", action="store_true")
+    p.add_argument(
+        "--shadows", choices=SHADOW_MODES, default=Settings.shadows, help="sun shadow filter"
+    )
+    p.add_argument(
+        "--shadow-kernel",
+        type=int,
+        default=Settings.shadow_kernel,
+        metavar="TAPS",
+        help="shadow filter taps",
+    )
+    p.add_argument("--no-mirror", action="store_true", help="no planar mirror")
+    p.add_argument("--no-ocean", action="store_true", help="no FFT ocean")
+    p.add_argument("--no-fog", action="store_true", help="no fog")
     p.add_argument(
         "--ocean-amplitude",
         type=_non_negative,
@@ -78,7 +109,7 @@ def parser() -> argparse.ArgumentParser:
         metavar="LAMBDA",
         help="horizontal displacement lambda (default: the baked value)",
     )
-    p.add_argument("-v", "--verbose", action="store_true")
+    p.add_argument("-v", "--verbose", action="store_true", help="debug lines too")
     return p
 
 

@@ -2,7 +2,7 @@
 
 In-process: `cheap_bake(blend, root)`. As a child process, for the race tests, the real CLI
 (bake/cli.py) running the cheap steps:
-    python -m tests.bake.cheap_bake BLEND ROOT
+    python -m tests.bake.cheap_bake BLEND ROOT [seacabin-bake options]
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ def main(argv: list[str]) -> int:
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(pipeline, "step_names", lambda: CHEAP_STEPS)
         mp.setattr(pipeline, "load_step", _load_cheap)
-        return cli.main([argv[0], "--out", argv[1], "--profile", "preview"])
+        return cli.main([argv[0], "--out", argv[1], "--profile", "preview", *argv[2:]])
 
 
 if __name__ == "__main__":

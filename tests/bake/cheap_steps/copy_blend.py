@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import hashlib
+import logging
 import os
 import time
 from dataclasses import dataclass
+
+log = logging.getLogger(__name__)
 
 NAME = "copy_blend"
 DEPENDS: tuple[str, ...] = ()
@@ -33,4 +36,6 @@ def run(ctx, options: Options) -> CopyBlendData:
     time.sleep(float(os.environ.get("CHEAP_STEP_SECONDS", options.delay)))
     (ctx.out_dir / "blend").mkdir()
     (ctx.out_dir / "blend" / "copy.bin").write_bytes(data)
+    # Names its work folder and the snapshot it read, as a real step's log lines do.
+    log.info("%s: %d bytes from %s", ctx.out_dir / "blend" / "copy.bin", len(data), ctx.blend)
     return CopyBlendData(hashlib.sha256(data).hexdigest(), len(data))
