@@ -15,6 +15,8 @@ PROFILE ?=
 SIZE ?= 1280x720
 CAMERA ?= interior
 FIDELITY_SIZE ?= 480x270
+# out/ is not tracked: `make render RENDER_OUT=docs/cabin.png` updates the README's picture.
+RENDER_OUT ?= out/cabin.png
 
 .PHONY: help system setup scene bake run render fidelity test test-shuffled bench lint fuzz mutants clean
 
@@ -50,8 +52,9 @@ bake: setup ## bake every assets_src/*.blend into baked/<scene>/ (PROFILE=final|
 run: bake ## bake if needed, then open the viewer (no display: writes a flythrough)
 	$(BIN)/seacabin-view --baked baked/cabin
 
-render: bake ## render docs/cabin.png headless (CAMERA=interior SIZE=1280x720)
-	$(BIN)/seacabin-view --baked baked/cabin --render docs/cabin.png --camera $(CAMERA) --size $(SIZE)
+render: bake ## render out/cabin.png headless (CAMERA=interior SIZE=1280x720 RENDER_OUT=...)
+	@mkdir -p $(dir $(RENDER_OUT))
+	$(BIN)/seacabin-view --baked baked/cabin --render $(RENDER_OUT) --camera $(CAMERA) --size $(SIZE)
 
 fidelity: bake ## viewer vs Cycles per camera preset: FLIP, EV bias, pictures in out/fidelity/
 	$(BIN)/seacabin-bake fidelity baked/cabin --out out/fidelity --size $(FIDELITY_SIZE)

@@ -43,6 +43,10 @@ LIGHTMAP_ATLAS = "tests/bake/test_lightmap_atlas.py"
 CUBE_FACE = "tests/runtime/test_cube_face.py"
 LAMP_CUBES = "tests/bake/test_lamp_cubes.py"
 FIXTURE_ROOM = "tests/e2e/test_fixture_room_fidelity.py"
+GLTF_LIGHTS = "tests/bake/test_gltf_lights.py"
+CYCLES_PROGRESS = "tests/blender_scripts/test_cycles_progress.py"
+BAKE_LOG = "tests/bake/test_bake_log.py"
+SYSTEM_CHECK = "tests/test_system_check.py"
 
 
 @dataclass(frozen=True)
@@ -420,6 +424,48 @@ MUTANTS = (
         "        options.texels_per_unit = density\n",
         "        options.texels_per_unit = 0.0\n",
         (LIGHTMAP_ATLAS,),
+    ),
+    Mutant(
+        "gltf-lights-radiometric",
+        "blender_scripts/export_scene.py",
+        'export_import_convert_lighting_mode="SPEC"',
+        'export_import_convert_lighting_mode="COMPAT"',
+        (GLTF_LIGHTS,),
+    ),
+    Mutant(
+        "runtime-lights-photometric",
+        "runtime/gltf_model.py",
+        'f"{what} intensity") / LUMENS_PER_WATT,',
+        'f"{what} intensity"),',
+        (SHADING,),
+    ),
+    Mutant(
+        "child-progress-at-the-end",
+        "bake/blender.py",
+        "                for line in proc.stdout:\n",
+        "                for line in proc.stdout.read().splitlines(True):\n",
+        (BLENDER_CHILD,),
+    ),
+    Mutant(
+        "cycles-samples-unread",
+        "blender_scripts/job.py",
+        '_SAMPLE = re.compile(r"Sample (\\d+)/(\\d+)")',
+        '_SAMPLE = re.compile(r"Samples (\\d+)/(\\d+)")',
+        (CYCLES_PROGRESS,),
+    ),
+    Mutant(
+        "log-temporary-paths",
+        "bake/pipeline.py",
+        '    with _paths_in_log([(f"{tmp}/", ""), (str(tmp), module.NAME)]):\n',
+        "    with _paths_in_log([]):\n",
+        (BAKE_LOG,),
+    ),
+    Mutant(
+        "system-check-library-ignored",
+        "tools/check_system.sh",
+        '        if printf \'%s\\n\' $unloadable | grep -qxF "$name"; then\n',
+        "        if false; then\n",
+        (SYSTEM_CHECK,),
     ),
 )
 

@@ -24,7 +24,7 @@ import sys
 
 import numpy as np
 import pytest
-from pxr import Gf, Usd, UsdGeom, UsdShade
+from pxr import Gf, Usd, UsdGeom, UsdLux, UsdShade
 
 from bake.steps.usd import validate_usd
 from tests.bake.scenes import FIXTURES, ROOT, bake, build_blend
@@ -113,6 +113,12 @@ def test_materials_read_the_gltf_textures(baked):
 
 
 def test_validation_passes_and_can_fail(baked, tmp_path):
+    # The stage checked holds the scene's sun (UsdLux) and camera, so their validators run too.
+    stage = _stage(baked)
+    assert [p.GetTypeName() for p in stage.Traverse() if p.HasAPI(UsdLux.LightAPI)] == [
+        "DistantLight"
+    ]
+    assert any(p.IsA(UsdGeom.Camera) for p in stage.Traverse())
     assert validate_usd(baked.scene_dir / "scene.usda", warnings=True) == []
     shutil.copytree(baked.scene_dir / "textures", tmp_path / "textures")
     broken = tmp_path / "scene.usda"
