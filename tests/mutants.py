@@ -463,7 +463,7 @@ MUTANTS = (
     Mutant(
         "system-check-library-ignored",
         "tools/check_system.sh",
-        '        if printf \'%s\\n\' $unloadable | grep -qxF "$name"; then\n',
+        "        if printf '%s\\n' $unloadable | grep -qxF \"$name\"; then\n",
         "        if false; then\n",
         (SYSTEM_CHECK,),
     ),
