@@ -40,6 +40,7 @@ def _die_with_parent(parent: int) -> None:
 
 PROGRESS_TAG = "SEACABIN-PROGRESS "
 LOG_TAG = "SEACABIN-LOG "
+DEBUG_TAG = "SEACABIN-DEBUG "
 
 
 def _kill_after(proc: subprocess.Popen, timeout: float | None, fired: list) -> threading.Timer:
@@ -98,6 +99,8 @@ def run_blender_script(
                                 pass  # a garbled line moves no bar
                     elif line.startswith(LOG_TAG):
                         log.info("%s", line[len(LOG_TAG) :])
+                    elif line.startswith(DEBUG_TAG):
+                        log.debug("%s", line[len(DEBUG_TAG) :])
                     elif line.startswith(ERROR_TAG):
                         path, _, problem = line[len(ERROR_TAG) :].partition(": ")
                         errors.append(BakeError(path, problem))

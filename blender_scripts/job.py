@@ -34,6 +34,11 @@ def report(message: str) -> None:
     print(f"SEACABIN-LOG {message}", flush=True)
 
 
+def detail(message: str) -> None:
+    """A debug line the parent shows with -v only (per-mesh reports: the step's data has them)."""
+    print(f"SEACABIN-DEBUG {message}", flush=True)
+
+
 def progress(fraction: float) -> None:
     """The job's progress, 0..1: bake/blender.py turns the line into the parent's bar."""
     print(f"SEACABIN-PROGRESS {min(max(fraction, 0.0), 1.0):.4f}", flush=True)

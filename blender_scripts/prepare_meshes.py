@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import bpy
 import numpy as np
-from job import JobError, report
+from job import JobError, detail, report
 from mesh_cleanup import clean_mesh, triangle_areas
 from uv_layout import ChartError, check_uvs, density_layout, new_layout, pack_layouts
 
@@ -168,7 +168,7 @@ def realize(scene) -> list[bpy.types.Object]:
 
 def clean(objects, merge_distance: float) -> dict[str, dict]:
     """Clean each mesh with pymeshlab; return the per-mesh log."""
-    log = {}
+    log, changed = {}, 0
     for obj in objects:
         data = read_mesh(obj.data)
         c = clean_mesh(data.positions, data.triangles, merge_distance)
@@ -190,14 +190,16 @@ def clean(objects, merge_distance: float) -> dict[str, dict]:
         bpy.data.meshes.remove(old)
         r = c.report
         log[obj.name] = r.as_dict()
+        changed += r.changed
         if r.changed:
-            report(
+            detail(
                 f"{obj.name}: cleanup merged {r.merged_vertices} vertices, removed "
                 f"{r.duplicate_triangles} duplicate, {r.degenerate_triangles} degenerate "
                 f"triangles and {r.interior_triangles} interior-wall triangles, flipped "
                 f"{r.flipped_triangles}; area {r.area_before:.4g} m², "
                 f"kept {r.area_kept:.4g} -> {r.area_after:.4g} m²"
             )
+    report(f"cleanup: {len(objects)} meshes, {changed} changed (each one's report: -v)")
     return log
 
 
@@ -248,7 +250,7 @@ def lay_out(objects, resolution: int, padding: int) -> dict[str, dict]:
                 used, local = np.unique(a.triangles[tris], return_inverse=True)
                 uv = new_layout([(world[used], local.reshape(-1, 3))], resolution, padding)[0]
                 entry = {"uv": "new layout", "reason": check.reason()}
-                report(f"{obj.name}: new UV layout for '{mat_name}' ({check.reason()})")
+                detail(f"{obj.name}: new UV layout for '{mat_name}' ({check.reason()})")
             log[obj.name][mat_name] = entry
             layouts.append(uv)
             areas.append(float(area.sum()))

@@ -171,7 +171,7 @@ def test_a_full_disk_while_publishing_is_one_line_and_leaves_no_staging_folder(
 
     monkeypatch.setattr(publish.shutil, "copyfile", copy_until_full)
     capsys.readouterr()
-    assert cheap_cli([str(blend), str(root)]) == 2
+    assert cheap_cli([str(blend), str(root), "--quiet"]) == 2  # the error line alone
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("seacabin-bake: error: "), lines
     assert lines[0].endswith(": No space left on device") and str(root) in lines[0]
