@@ -29,13 +29,10 @@ def test_blender_default_import_gives_back_the_sources_watts(baked_cabin):
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-2000:]
     both = json.loads(proc.stdout.strip().splitlines()[-1])
-    source = both["source"]["lights"]
-    imported = {light["type"]: [] for light in both["imported"]["lights"].values()}
-    for light in both["imported"]["lights"].values():
-        imported[light["type"]].append(light["energy"])
+    source, imported = both["source"]["lights"], both["imported"]["lights"]
     assert len(source) == 3 and {w["type"] for w in source.values()} == {"SUN", "POINT", "SPOT"}
+    assert imported.keys() == source.keys()
     for name, want in source.items():
-        got = imported.get(want["type"], [])
-        assert got, f"{name}: no {want['type']} light in the imported glTF"
-        closest = min(got, key=lambda energy: abs(energy - want["energy"]))
-        assert closest == pytest.approx(want["energy"], rel=0.01), name
+        got = imported[name]
+        assert got["type"] == want["type"], name
+        assert got["energy"] == pytest.approx(want["energy"], rel=0.01), name
