@@ -243,6 +243,7 @@ def run(ctx: StepContext, options: Options) -> UsdData:
             info = write_usd(gltf, check_dir / FILE, sun_angle)
         except GltfError as exc:
             raise BakeError(gltf, exc.problem) from None
+        ctx.progress(0.6)  # about as long as writing the stage: the validators
         problems = validate_usd(check_dir / FILE)
         if problems:
             raise BakeError(ctx.out_dir / FILE, f"USD validation failed: {problems[0]}")
