@@ -1,6 +1,7 @@
 """seacabin-bake: bake a .blend into baked/<scene>/, or run a standalone tool.
 
 seacabin-bake SCENE.blend [--out baked] [--profile preview|final] [--only STEP] [--force]
+              [--scheduler tcp://HOST:8786|local:N]
 seacabin-bake env PANORAMA.(hdr|exr) --out DIR [--size N] [--samples N]
 seacabin-bake brdf-lut --size N --out FILE.ktx2
 seacabin-bake fidelity BAKED_SCENE [--blend SCENE.blend] [--out out/fidelity] [--size WxH]
@@ -44,6 +45,12 @@ def _parser() -> argparse.ArgumentParser:
         "--only", choices=pipeline.step_names(), help="run only this step (and missing inputs)"
     )
     p.add_argument("--force", action="store_true", help="rerun steps even when cached")
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run the steps on a Dask cluster: tcp://HOST:8786 (a running `dask scheduler`) "
+        "or local:N (N worker processes here); default: this process",
+    )
     p.add_argument("-v", "--verbose", action="store_true")
     return p
 
@@ -196,6 +203,7 @@ def main(argv: list[str] | None = None) -> int:
                 force=args.force,
                 on_step=on_step,
                 progress_factory=progress_factory,
+                scheduler=args.scheduler,
             )
         except BakeError as exc:
             progress.stop()

@@ -6,9 +6,10 @@ is computed from the step's module:
   anywhere in a file, relative ones included, and the packages' `__init__.py` on the way);
 - every GLSL file a module names as a string constant ("shadow_depth.glsl"), with the files
   those shaders `#include`, transitively;
-- every Blender child script it runs (`run_blender_script("name", ...)`), with that script's
-  own imports; a script in blender_scripts/ imports its neighbours by bare name (its folder
-  is on sys.path in Blender), so bare names resolve there first.
+- every Blender child script it runs (`run_blender_script("name", ...)` or
+  `CyclesJob("name", ...)`), with that script's own imports; a script in blender_scripts/
+  imports its neighbours by bare name (its folder is on sys.path in Blender), so bare names
+  resolve there first.
 Third-party and standard-library modules are not in the repository and are not followed.
 Hand-written over importlib/modulefinder: those execute the code (bpy is not importable in
 the pipeline's process) and know nothing of shaders or child scripts.
@@ -23,7 +24,9 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parent.parent
 SHADERS = Path("runtime/shaders")
 BLENDER_SCRIPTS = Path("blender_scripts")
-RUN_SCRIPT = "run_blender_script"  # bake/blender.py: runs blender_scripts/<name>.py
+# Calls whose first argument names a script in blender_scripts/ that the step runs:
+# bake/blender.py runs it at once, bake/cycles_jobs.py's CyclesJob wherever an executor puts it.
+RUN_SCRIPT = ("run_blender_script", "CyclesJob")
 _GLSL_NAME = re.compile(r"[\w./-]+\.glsl")
 _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"', re.M)
 
@@ -71,7 +74,7 @@ def _python_deps(path: Path, root: Path) -> list[Path]:
             for alias in node.names:  # `from pkg import submodule`
                 name = f"{base}.{alias.name}" if base else alias.name
                 found += _module_files(name, root, bare_dirs, optional=True)
-        elif isinstance(node, ast.Call) and _called_name(node) == RUN_SCRIPT and node.args:
+        elif isinstance(node, ast.Call) and _called_name(node) in RUN_SCRIPT and node.args:
             arg = node.args[0]
             if isinstance(arg, ast.Constant) and isinstance(arg.value, str):
                 script = root / BLENDER_SCRIPTS / f"{arg.value}.py"

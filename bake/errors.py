@@ -13,6 +13,9 @@ class BakeError(Exception):
         self.problem = " ".join(str(problem).split())  # always one line
         super().__init__(f"{self.path}: {self.problem}")
 
+    def __reduce__(self):  # pickled as its parts: a Dask worker's error reaches the client whole
+        return (BakeError, (self.path, self.problem))
+
 
 class BakeErrors(BakeError):
     """Several problems found at once (a .blend checked against the contract); one line each.
@@ -27,3 +30,6 @@ class BakeErrors(BakeError):
 
     def __str__(self) -> str:
         return self.args[0]
+
+    def __reduce__(self):
+        return (BakeErrors, (self.errors,))

@@ -28,7 +28,6 @@ import logging
 import os
 import pkgutil
 import shutil
-import time
 import uuid
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -38,10 +37,11 @@ from types import ModuleType
 from typing import TypeVar
 
 from runtime.bakeset import sha256_file
-from runtime.contract import SCHEMA_VERSION, BakedSetError, decode, encode
+from runtime.contract import SCHEMA_VERSION, BakedSetError, decode
 
 from . import step_cache
 from .code_deps import REPO, step_sources
+from .cycles_jobs import run_cycles_locally
 from .errors import BakeError
 from .publish import check_scene_name, publish, scene_lock
 from .snapshot import blend_snapshot
@@ -61,6 +61,8 @@ class StepContext:
     out_dir: Path
     deps: dict[str, StepResult]
     progress: Callable[[float], None] = lambda fraction: None
+    # Runs a list of CyclesJobs, side by side where the executor can (bake/cycles_jobs.py).
+    run_cycles: Callable[..., list[dict]] = run_cycles_locally
 
 
 @dataclass
@@ -95,6 +97,7 @@ class BakeReport:
     scene_dir: Path
     results: list[StepResult] = field(default_factory=list)
     changed: bool = False
+    timeline: list = field(default_factory=list)  # a JobTiming per step and per Cycles job
 
 
 def _sha256_json(obj) -> str:
@@ -177,28 +180,17 @@ def _load_cached(cache_dir: Path, name: str, key: str, options) -> StepResult | 
     return StepResult(name, key, cache_dir, files, data, dataclasses.asdict(options), cached=True)
 
 
-def _run_step(module, ctx_args: dict, options, key: str, cache_root: Path) -> StepResult:
-    cache_dir = cache_root / module.NAME / key
-    tmp = cache_root / module.NAME / f".tmp-{uuid.uuid4().hex}"
-    tmp.mkdir(parents=True)
-    t0 = time.perf_counter()
-    try:
-        record = module.run(StepContext(out_dir=tmp, **ctx_args), options)
-        if not dataclasses.is_dataclass(record) or getattr(record, "STEP", None) != module.NAME:
-            where = f"bake/steps/{module.NAME}.py"
-            raise TypeError(f"{where}: run() must return its record from runtime/contract.py")
-        data = encode(record)
-        files = _hash_tree(tmp)
-        step_cache.write_record(tmp, key, files, data)
-        if cache_dir.exists():
-            shutil.rmtree(cache_dir)
-        os.replace(tmp, cache_dir)  # a step's result appears whole or not at all
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp, ignore_errors=True)
-    seconds = time.perf_counter() - t0
+def _store_step(done, task, cache_root: Path) -> StepResult:
+    """Hash the staged files of a finished step and move them into its cache entry."""
+    tmp, cache_dir = task.out_dir, cache_root / task.name / task.key
+    files = _hash_tree(tmp)
+    step_cache.write_record(tmp, task.key, files, done.data)
+    if cache_dir.exists():
+        shutil.rmtree(cache_dir)
+    os.replace(tmp, cache_dir)  # a step's result appears whole or not at all
+    options = dataclasses.asdict(task.options)
     return StepResult(
-        module.NAME, key, cache_dir, files, data, dataclasses.asdict(options), False, seconds
+        task.name, task.key, cache_dir, files, done.data, options, False, done.seconds
     )
 
 
@@ -234,20 +226,36 @@ def bake(
     force: bool = False,
     on_step: Callable[[str, str], None] | None = None,
     progress_factory: Callable[[str], Callable[[float], None]] | None = None,
+    scheduler: str | None = None,
 ) -> BakeReport:
     """Bake `blend` into baked_root/<scene>/. Raises BakeError; never damages the last good set.
 
     Bakes of one scene into one root run one at a time (a second waits for the first); bakes
-    of different scenes run side by side and never touch each other's files.
+    of different scenes run side by side and never touch each other's files. `scheduler`
+    picks where the steps run (bake/executors.py): None here, else a Dask scheduler.
     """
+    from .executors import open_executor
+
     blend, baked_root = Path(blend), Path(baked_root)
     if not blend.is_file():
         raise BakeError(blend, "file not found")
     check_scene_name(blend.stem, blend)
     with scene_lock(baked_root, blend.stem), blend_snapshot(blend) as snapshot:
-        return _bake_locked(
-            blend, snapshot, baked_root, profile, only, force, on_step, progress_factory
-        )
+        executor = open_executor(scheduler)
+        try:
+            return _bake_locked(
+                blend,
+                snapshot,
+                baked_root,
+                profile,
+                only,
+                force,
+                on_step,
+                progress_factory,
+                executor,
+            )
+        finally:
+            executor.close()
 
 
 def _bake_locked(
@@ -259,7 +267,10 @@ def _bake_locked(
     force: bool,
     on_step: Callable[[str, str], None] | None,
     progress_factory: Callable[[str], Callable[[float], None]] | None,
+    executor,
 ) -> BakeReport:
+    from .executors import StepTask
+
     scene = blend.stem
     blend_sha = sha256_file(snapshot)  # every step opens the snapshot, so this is what is baked
     cache_root = baked_root / ".cache" / scene
@@ -271,33 +282,59 @@ def _bake_locked(
         shutil.rmtree(stale, ignore_errors=True)
     report = BakeReport(baked_root / scene)
     results: dict[str, StepResult] = {}
-    for name in names:
-        module = load_step(name)
-        options = step_options(module, profile)
-        if any(d not in results for d in module.DEPENDS):
-            continue
-        key = _step_key(module, options, blend_sha, results)
-        cached = _load_cached(cache_root / name / key, name, key, options)
-        rerun = force and (only is None or only == name)
-        if cached is not None and not rerun:
-            results[name] = cached
-            if on_step:
-                on_step(name, "cached")
-            continue
-        if only is not None and name != only and name not in _ancestors(only):
-            continue  # --only: other steps are used from cache when present, else left out
-        if on_step:
-            on_step(name, "running")
-        ctx_args = dict(
-            blend=snapshot,
-            scene=scene,
-            deps={d: results[d] for d in module.DEPENDS},
-            progress=progress_factory(name) if progress_factory else (lambda f: None),
-        )
-        results[name] = _run_step(module, ctx_args, options, key, cache_root)
-        if on_step:
-            on_step(name, "done")
-    report.results = list(results.values())
+    left_out: set[str] = set()  # --only: steps neither cached nor needed
+    running: dict[str, StepTask] = {}
+    on_step = on_step or (lambda name, state: None)
+    try:
+        while True:
+            # Every step whose DEPENDS are settled is settled now: cached, left out or
+            # submitted; the executor may run the submitted ones side by side.
+            for name in names:
+                module = load_step(name)
+                if name in results or name in left_out or name in running:
+                    continue
+                if any(d not in results and d not in left_out for d in module.DEPENDS):
+                    continue  # a dependency is still running
+                if any(d in left_out for d in module.DEPENDS):
+                    left_out.add(name)
+                    continue
+                options = step_options(module, profile)
+                key = _step_key(module, options, blend_sha, results)
+                cached = _load_cached(cache_root / name / key, name, key, options)
+                rerun = force and (only is None or only == name)
+                if cached is not None and not rerun:
+                    results[name] = cached
+                    on_step(name, "cached")
+                    continue
+                if only is not None and name != only and name not in _ancestors(only):
+                    left_out.add(name)  # --only: used from cache when present, else left out
+                    continue
+                tmp = cache_root / name / f".tmp-{uuid.uuid4().hex}"
+                tmp.mkdir(parents=True)
+                running[name] = StepTask(
+                    module.__name__,
+                    name,
+                    key,
+                    options,
+                    scene,
+                    snapshot,
+                    blend_sha,
+                    tmp,
+                    {d: results[d] for d in module.DEPENDS},
+                )
+                on_step(name, "running")
+                progress = progress_factory(name) if progress_factory else (lambda f: None)
+                executor.submit(running[name], progress)
+            if not running:
+                break
+            done = executor.next_done()
+            results[done.name] = _store_step(done, running.pop(done.name), cache_root)
+            report.timeline.extend(done.timeline)
+            on_step(done.name, "done")
+    finally:
+        for task in running.values():  # a failed bake leaves no staging folder behind
+            shutil.rmtree(task.out_dir, ignore_errors=True)
+    report.results = [results[name] for name in names if name in results]
     manifest = build_manifest(scene, profile, blend, blend_sha, report.results)
     sources = [(r.dir / rel, rel) for r in report.results for rel in r.files]
     report.changed = publish(baked_root, scene, manifest, sources)

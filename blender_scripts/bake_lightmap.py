@@ -100,12 +100,15 @@ def run(job: dict) -> dict:
     _configure(scene, job)
     image = _target_image(meshes, int(job["size"]))
     lights = [ob for ob in scene.objects if ob.type == "LIGHT"]
-    _bake(scene, meshes, image, {"INDIRECT"}, job["out"]["indirect"])
-    report(f"lightmap: indirect pass over {len(meshes)} meshes, {image.size[0]}² texels")
-    for ob in lights:  # the runtime's own direct light: not in the direct pass
-        ob.hide_render = True
-    _bake(scene, meshes, image, {"DIRECT"}, job["out"]["direct"])
-    report(f"lightmap: direct sky and emission pass ({len(lights)} lights hidden)")
+    # The passes are independent: the parent may ask for one per child, to run them side by side.
+    if "indirect" in job["out"]:
+        _bake(scene, meshes, image, {"INDIRECT"}, job["out"]["indirect"])
+        report(f"lightmap: indirect pass over {len(meshes)} meshes, {image.size[0]}² texels")
+    if "direct" in job["out"]:
+        for ob in lights:  # the runtime's own direct light: not in the direct pass
+            ob.hide_render = True
+        _bake(scene, meshes, image, {"DIRECT"}, job["out"]["direct"])
+        report(f"lightmap: direct sky and emission pass ({len(lights)} lights hidden)")
     return {"meshes": [ob.name for ob in meshes], "lights_hidden": [ob.name for ob in lights]}
 
 

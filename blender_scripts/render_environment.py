@@ -245,10 +245,9 @@ def run_probes(job: dict) -> dict:
             # (light counted once); they still light every surface it sees.
             ob.visible_camera = False
     probes = job["probes"]
-    cx = sum(p["position"][0] for p in probes) / len(probes)
-    cy = sum(p["position"][1] for p in probes) / len(probes)
+    # The parent centres the sea under all the scene's probes: a job may render only some.
     if job["sea"] is not None:
-        add_sea(scene.collection, job["sea"], (cx, cy))
+        add_sea(scene.collection, job["sea"], tuple(job["sea_centre"]))
     camera = add_panorama_camera(scene)
     for probe in probes:
         camera.location = probe["position"]

@@ -31,7 +31,7 @@ import pyoidn
 
 from runtime.contract import LightmapData, NoLightmapData, SceneData, SkyData
 
-from ..blender import run_blender_script
+from ..cycles_jobs import CyclesJob, file_ref
 from ..errors import BakeError
 from ..formats.exr import write_exr
 from ..pipeline import StepContext
@@ -88,21 +88,33 @@ def run(ctx: StepContext, options: Options) -> LightmapData | NoLightmapData:
     job = sky_step.base_job(ctx, "lightmap", options.sky, options.sea)
     # The sky step has resolved the sky's strength already (measured when the world gives none).
     job["sky_defaults"]["strength"] = ctx.deps["sky"].read(SkyData).sky_strength
+    job.update(
+        blend=file_ref("blend"),
+        gltf=file_ref("scene", scene_data.gltf),
+        size=size,
+        samples=options.samples,
+        margin=options.margin,
+        seed=options.seed,
+        threads=options.threads,
+        world_map=options.world_map,
+    )
+    passes = ("indirect", "direct")
     with tempfile.TemporaryDirectory(prefix="seacabin-lightmap-") as tmp:
-        out = {"indirect": f"{tmp}/indirect.npy", "direct": f"{tmp}/direct.npy"}
-        job.update(
-            gltf=str(scene.path(scene_data.gltf)),
-            size=size,
-            samples=options.samples,
-            margin=options.margin,
-            seed=options.seed,
-            threads=options.threads,
-            world_map=options.world_map,
-            out=out,
-        )
-        result = run_blender_script("bake_lightmap", job, Path(ctx.blend))
-        ctx.progress(0.9)
-        indirect, direct = (np.load(out[k]).astype(np.float32) for k in ("indirect", "direct"))
+        # One Blender run per pass: independent Cycles jobs an executor may run side by side.
+        jobs = [
+            CyclesJob(
+                "bake_lightmap",
+                dict(job, out={name: file_ref(name)}),
+                inputs={"blend": Path(ctx.blend), "scene": scene.dir},
+                outputs={name: Path(tmp) / f"{name}.npy"},
+                source=Path(ctx.blend),
+                label=f"lightmap {name}",
+            )
+            for name in passes
+        ]
+        results = ctx.run_cycles(jobs, lambda n: ctx.progress(0.9 * n / len(jobs)))
+        result = results[0]
+        indirect, direct = (np.load(Path(tmp) / f"{k}.npy").astype(np.float32) for k in passes)
     light = indirect + direct
     if light.shape != (size, size, 3) or not np.isfinite(light).all():
         raise BakeError(ctx.blend, f"the lightmap bake gave {light.shape} or non-finite texels")

@@ -23,7 +23,7 @@ from pathlib import Path
 
 from runtime.contract import MarkersData, ProbePanorama, ProbesData
 
-from ..blender import run_blender_script
+from ..cycles_jobs import CyclesJob, file_ref
 from ..errors import BakeError
 from ..formats.exr import write_exr
 from ..ibl.cubemap import read_panorama
@@ -92,18 +92,28 @@ def run(ctx: StepContext, options: Options) -> ProbesData:
         log.info("probes: the scene has no probe markers")
         return summary
     job = base_job(ctx, "probes", options.sky, options.sea)
-    job.update(
-        render=render_job(options),
-        probes=[
-            {
-                "name": e.name,
-                "position": gltf_to_blender(e.position),
-                "file": str(ctx.out_dir / e.file),
-            }
-            for e in out
-        ],
-    )
-    result = run_blender_script("render_environment", job, Path(ctx.blend))
+    job.update(blend=file_ref("blend"), render=render_job(options))
+    positions = [gltf_to_blender(e.position) for e in out]
+    # The sea plane is centred under all the probes, so every probe's own job sees the same sea.
+    centre = [sum(p[i] for p in positions) / len(positions) for i in (0, 1)]
+    # One Blender run per probe: independent Cycles jobs an executor may run side by side.
+    jobs = [
+        CyclesJob(
+            "render_environment",
+            dict(
+                job,
+                sea_centre=centre,
+                probes=[{"name": e.name, "position": position, "file": file_ref("panorama")}],
+            ),
+            inputs={"blend": Path(ctx.blend)},
+            outputs={"panorama": ctx.out_dir / e.file},
+            source=Path(ctx.blend),
+            label=f"probes {e.name}",
+        )
+        for e, position in zip(out, positions, strict=True)
+    ]
+    results = ctx.run_cycles(jobs, lambda n: ctx.progress(0.9 * n / len(jobs)))
+    result = results[0]
     for e in out:
         if not (ctx.out_dir / e.file).is_file():
             raise BakeError(ctx.out_dir / e.file, "Cycles wrote no probe panorama")

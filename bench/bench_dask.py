@@ -1,0 +1,151 @@
+"""The cabin's preview bake here (LocalExecutor) against a 2-worker Dask LocalCluster on this
+same machine, from a clean cache each: the ratio is the cluster's overhead where the two
+workers share the same cores. Both bakes' per-task timelines (start and end of every step and
+every Cycles job, and the worker that ran it) go to bench/dask_timeline.json.
+
+From the local timeline, the bake on N machines is estimated by replaying its task graph on N
+workers: a step starts when its DEPENDS have finished and holds a worker for its own time (its
+duration less its Cycles jobs), then its Cycles jobs take any free worker each; the step ends
+with its last job. Every task keeps the duration it had alone on this machine; transfers and
+start-up are not in it (the measured 2-worker bake shows what they cost here).
+"""
+
+from __future__ import annotations
+
+import heapq
+import json
+import tempfile
+import time
+from pathlib import Path
+
+from bake import pipeline
+from bake.pipeline import bake
+
+BLEND = Path(__file__).resolve().parent.parent / "assets_src" / "cabin.blend"
+TIMELINE = Path(__file__).resolve().parent / "dask_timeline.json"
+MACHINES = (1, 2, 4, 8, 16)
+
+
+def _timed_bake(root: Path, scheduler: str | None) -> tuple[float, list[dict]]:
+    t0 = time.perf_counter()
+    report = bake(BLEND, root, profile="preview", scheduler=scheduler)
+    seconds = time.perf_counter() - t0
+    origin = min(t.start for t in report.timeline)
+    timeline = [
+        {
+            "task": t.label,
+            "worker": t.where,
+            "start": round(t.start - origin, 3),
+            "end": round(t.end - origin, 3),
+        }
+        for t in report.timeline
+    ]
+    return seconds, timeline
+
+
+def _graph(timeline: list[dict]) -> dict[str, dict]:
+    """step -> its own seconds, its Cycles jobs' seconds and its DEPENDS, from a timeline."""
+    steps = {}
+    for t in timeline:
+        if t["task"].startswith("step "):
+            name = t["task"][len("step ") :]
+            depends = list(pipeline.load_step(name).DEPENDS)
+            steps[name] = {"total": t["end"] - t["start"], "jobs": [], "depends": depends}
+    for t in timeline:
+        if not t["task"].startswith("step "):
+            steps[t["task"].split(" ")[0]]["jobs"].append(t["end"] - t["start"])
+    for s in steps.values():
+        s["own"] = max(s["total"] - sum(s["jobs"]), 0.0)
+    return steps
+
+
+def makespan(steps: dict[str, dict], workers: int) -> float:
+    """The bake's length on `workers` workers: an event replay of the task graph in which each
+    task, in the order it became ready, takes the worker that is free first."""
+    free = [0.0] * workers  # when each worker is next free
+    ready: list[tuple[float, int, str, str, float]] = []  # (ready at, order, step, kind, s)
+    finished: dict[str, float] = {}
+    jobs_left: dict[str, int] = {}
+    last_job: dict[str, float] = {}
+    released: set[str] = set()
+
+    def release() -> None:
+        for name, s in steps.items():
+            if name not in released and all(d in finished for d in s["depends"] if d in steps):
+                at = max([finished[d] for d in s["depends"] if d in steps] + [0.0])
+                heapq.heappush(ready, (at, len(released), name, "own", s["own"]))
+                released.add(name)
+
+    release()
+    order = len(steps)
+    while ready:
+        at, _, name, kind, seconds = heapq.heappop(ready)
+        end = max(heapq.heappop(free), at) + seconds
+        heapq.heappush(free, end)
+        if kind == "own" and steps[name]["jobs"]:
+            jobs_left[name], last_job[name] = len(steps[name]["jobs"]), end
+            for job in steps[name]["jobs"]:
+                order += 1
+                heapq.heappush(ready, (end, order, name, "job", job))
+            continue
+        if kind == "job":
+            jobs_left[name] -= 1
+            last_job[name] = max(last_job[name], end)
+            if jobs_left[name]:
+                continue
+            end = last_job[name]
+        finished[name] = end
+        release()
+    return max(finished.values())
+
+
+def run() -> list[dict]:
+    with tempfile.TemporaryDirectory(prefix="seacabin-bench-dask-") as tmp:
+        local_s, local_tl = _timed_bake(Path(tmp) / "local", None)
+        cluster_s, cluster_tl = _timed_bake(Path(tmp) / "cluster", "local:2")
+        local_set = json.loads((Path(tmp) / "local" / "cabin" / "manifest.json").read_text())
+        cluster_set = json.loads((Path(tmp) / "cluster" / "cabin" / "manifest.json").read_text())
+    assert local_set == cluster_set, "the cluster baked other files than the local bake"
+    steps = _graph(local_tl)
+    estimates = {n: makespan(steps, n) for n in MACHINES}
+    TIMELINE.write_text(
+        json.dumps(
+            {
+                "local": {"seconds": local_s, "tasks": local_tl},
+                "local:2": {"seconds": cluster_s, "tasks": cluster_tl},
+                "estimate_seconds_on_n_machines": estimates,
+            },
+            indent=1,
+        )
+        + "\n"
+    )
+    rows = [
+        {"name": "bake cabin preview, local", "value": local_s, "unit": "s"},
+        {
+            "name": "bake cabin preview, Dask LocalCluster 2 workers (same cores)",
+            "value": cluster_s,
+            "unit": "s",
+            "baseline": "local",
+            "ratio": cluster_s / local_s,
+        },
+    ]
+    one = estimates[1]
+    for n in MACHINES[1:]:
+        rows.append(
+            {
+                "name": f"  estimated speed-up on {n} machines (task graph replay)",
+                "value": one / estimates[n],
+                "unit": "x",
+                "baseline": "1 machine replay",
+            }
+        )
+    rows.append(
+        {
+            "name": "  critical path (longest chain of tasks)",
+            "value": makespan(steps, 10_000),
+            "unit": "s",
+            "baseline": "local",
+            "ratio": makespan(steps, 10_000) / local_s,
+        }
+    )
+    return rows
