@@ -265,7 +265,7 @@ def run_step_task(
 class DaskExecutor:
     """Steps as tasks on a Dask cluster: a scheduler's address, or local:N for a LocalCluster."""
 
-    def __init__(self, scheduler: str) -> None:
+    def __init__(self, scheduler: str, blend: Path) -> None:
         import dask
         from distributed import Client, LocalCluster
 
@@ -291,7 +291,9 @@ class DaskExecutor:
         except (OSError, TimeoutError) as exc:
             if self.cluster is not None:
                 self.cluster.close()
-            raise BakeError(scheduler, f"cannot reach the Dask scheduler ({exc})") from None
+            raise BakeError(
+                blend, f"--scheduler {scheduler}: cannot reach the Dask scheduler ({exc})"
+            ) from None
         log.info("dask: %s, dashboard %s", scheduler, self.client.dashboard_link)
         self._progress: dict[str, Callable[[float], None]] = {}
         self._running: dict = {}  # Dask future -> (task, attempt)

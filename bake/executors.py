@@ -95,16 +95,19 @@ class LocalExecutor:
         self._queue.clear()
 
 
-def open_executor(scheduler: str | None) -> Executor:
-    """The executor for --scheduler: None runs here; tcp://host:port or local:N use Dask."""
+def open_executor(scheduler: str | None, blend: Path) -> Executor:
+    """The executor for --scheduler: None runs here; tcp://host:port or local:N use Dask.
+    Errors are reported against the `blend` being baked."""
     if scheduler is None:
         return LocalExecutor()
     if scheduler.startswith(LOCAL_CLUSTER):
         count = scheduler[len(LOCAL_CLUSTER) :]
         if not count.isdigit() or not 1 <= int(count) <= 256:
-            raise BakeError(scheduler, "--scheduler local:N needs a worker count N in 1..256")
+            raise BakeError(blend, f"--scheduler {scheduler}: local:N needs N in 1..256")
     elif "://" not in scheduler:
-        raise BakeError(scheduler, "--scheduler is tcp://HOST:PORT (a dask scheduler) or local:N")
+        raise BakeError(
+            blend, f"--scheduler {scheduler}: not tcp://HOST:PORT (a dask scheduler) or local:N"
+        )
     from .dask_executor import DaskExecutor  # imported only when asked for: dask is heavy
 
-    return DaskExecutor(scheduler)
+    return DaskExecutor(scheduler, blend)

@@ -241,7 +241,7 @@ def bake(
         raise BakeError(blend, "file not found")
     check_scene_name(blend.stem, blend)
     with scene_lock(baked_root, blend.stem), blend_snapshot(blend) as snapshot:
-        executor = open_executor(scheduler)
+        executor = open_executor(scheduler, blend)
         try:
             return _bake_locked(
                 blend,
@@ -312,15 +312,15 @@ def _bake_locked(
                 tmp = cache_root / name / f".tmp-{uuid.uuid4().hex}"
                 tmp.mkdir(parents=True)
                 running[name] = StepTask(
-                    module.__name__,
-                    name,
-                    key,
-                    options,
-                    scene,
-                    snapshot,
-                    blend_sha,
-                    tmp,
-                    {d: results[d] for d in module.DEPENDS},
+                    module=module.__name__,
+                    name=name,
+                    key=key,
+                    options=options,
+                    scene=scene,
+                    blend=snapshot,
+                    blend_sha=blend_sha,
+                    out_dir=tmp,
+                    deps={d: results[d] for d in module.DEPENDS},
                 )
                 on_step(name, "running")
                 progress = progress_factory(name) if progress_factory else (lambda f: None)
