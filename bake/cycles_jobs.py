@@ -67,24 +67,30 @@ class LocalCycles:
     where: str = "local"
 
     def __call__(
-        self, jobs: list[CyclesJob], on_done: Callable[[int], None] = lambda n: None
+        self, jobs: list[CyclesJob], progress: Callable[[float], None] = lambda f: None
     ) -> list[dict]:
+        """Each job's result; `progress` gets the fraction of all the jobs' Cycles work done."""
         results = []
-        for job in jobs:
+        for i, job in enumerate(jobs):
             for out in job.outputs.values():
                 out.parent.mkdir(parents=True, exist_ok=True)
             start = time.time()
             paths = {**job.inputs, **job.outputs}
             results.append(
-                run_blender_script(job.script, resolve(job.job, paths), job.source, job.timeout)
+                run_blender_script(
+                    job.script,
+                    resolve(job.job, paths),
+                    job.source,
+                    job.timeout,
+                    progress=lambda f, i=i: progress((i + f) / len(jobs)),
+                )
             )
             self.timeline.append(JobTiming(job.label, self.where, start, time.time()))
-            on_done(len(results))
         return results
 
 
 def run_cycles_locally(
-    jobs: list[CyclesJob], on_done: Callable[[int], None] = lambda n: None
+    jobs: list[CyclesJob], progress: Callable[[float], None] = lambda f: None
 ) -> list[dict]:
     """StepContext's default `run_cycles`: the jobs in order, here."""
-    return LocalCycles()(jobs, on_done)
+    return LocalCycles()(jobs, progress)

@@ -105,14 +105,22 @@ def _twice(label: str, source: Path, exc: BaseException) -> BaseException:
 # --- the worker side -------------------------------------------------------------------------
 
 
+# (private path on this worker, what the client's log calls it) for the tasks running here:
+# the client's log then names files as a local bake's does (bake/pipeline.py `_paths_in_log`).
+_LOG_PATHS: list[tuple[str, str]] = []
+
+
 class _EventLog(logging.Handler):
     """Sends the bake's log records from a worker to the client as Dask events."""
 
     def emit(self, record: logging.LogRecord) -> None:
         from distributed import get_worker
 
+        message = record.getMessage()
+        for private, own in sorted(_LOG_PATHS, key=lambda kv: -len(kv[0])):
+            message = message.replace(private, own)
         try:
-            msg = {"name": record.name, "level": record.levelno, "msg": record.getMessage()}
+            msg = {"name": record.name, "level": record.levelno, "msg": message}
             get_worker().log_event(LOG_TOPIC, msg)
         except ValueError:  # not in a worker (a test calling the function directly)
             pass
@@ -150,12 +158,17 @@ def run_cycles_task(job: CyclesJob, inputs: dict[str, dict[str, bytes]], level: 
             paths[name] = tmp / "out" / str(i) / dest.name
             paths[name].parent.mkdir(parents=True)
             own[str(paths[name])] = str(dest)
+        logged = list(own.items())
+        _LOG_PATHS.extend(logged)
         try:
             result = run_blender_script(
                 job.script, resolve(job.job, paths), job.source, job.timeout
             )
         except BakeError as exc:
             raise _remap(exc, own) from None
+        finally:
+            for pair in logged:
+                _LOG_PATHS.remove(pair)
         outputs = {name: _pack(paths[name]) for name in job.outputs if paths[name].exists()}
     return {
         "result": result,
@@ -172,8 +185,9 @@ class DaskCycles:
         self.timeline: list[JobTiming] = []
 
     def __call__(
-        self, jobs: list[CyclesJob], on_done: Callable[[int], None] = lambda n: None
+        self, jobs: list[CyclesJob], progress: Callable[[float], None] = lambda f: None
     ) -> list[dict]:
+        """Each job's result; `progress` moves as jobs finish (they run side by side)."""
         from distributed import wait, worker_client
 
         inputs = [{n: _read_tree(p) for n, p in job.inputs.items()} for job in jobs]
@@ -211,7 +225,7 @@ class DaskCycles:
                         _write_tree(jobs[i].outputs[name], tree)
                     results[i] = out["result"]
                     self.timeline.append(out["timing"])
-                    on_done(len(results))
+                    progress(len(results) / len(jobs))
         return [results[i] for i in range(len(jobs))]
 
 
@@ -245,10 +259,17 @@ def run_step_task(
 
         cycles = DaskCycles(level)
         ctx = StepContext(snapshot, task.scene, out, dep_results, progress, cycles)
+        # As a local bake logs them: the step's files by their place in the set, the .blend
+        # by the client's snapshot (which the client's log then names by its source).
+        logged = [(f"{out}/", ""), (str(out), task.name), *own.items()]
+        _LOG_PATHS.extend(logged)
         try:
             data = execute_step(task, ctx)
         except BakeError as exc:
             raise _remap(exc, own) from None
+        finally:
+            for pair in logged:
+                _LOG_PATHS.remove(pair)
         files = _pack(out)
     step = JobTiming(f"step {task.name}", worker.address, start, time.time())
     return {

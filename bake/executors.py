@@ -80,13 +80,15 @@ class LocalExecutor:
         self._queue.append((task, progress))
 
     def next_done(self) -> StepDone:
-        from .pipeline import StepContext
+        from .pipeline import StepContext, _paths_in_log
 
         task, progress = self._queue.pop(0)
         cycles = LocalCycles(where="local")
         t0, start = time.perf_counter(), time.time()
         ctx = StepContext(task.blend, task.scene, task.out_dir, task.deps, progress, cycles)
-        data = execute_step(task, ctx)
+        # The log names the step's files as the baked set does, not by the staging folder.
+        with _paths_in_log([(f"{task.out_dir}/", ""), (str(task.out_dir), task.name)]):
+            data = execute_step(task, ctx)
         seconds = time.perf_counter() - t0
         step = JobTiming(f"step {task.name}", "local", start, time.time())
         return StepDone(task.name, data, seconds, [step, *cycles.timeline])

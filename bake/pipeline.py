@@ -30,6 +30,7 @@ import pkgutil
 import shutil
 import uuid
 from collections.abc import Callable
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
@@ -180,6 +181,37 @@ def _load_cached(cache_dir: Path, name: str, key: str, options) -> StepResult | 
     return StepResult(name, key, cache_dir, files, data, dataclasses.asdict(options), cached=True)
 
 
+class _LoggedPaths(logging.Filter):
+    """Log lines name a step's files as they are named in the baked set, not by the step's
+    temporary work folder (a new name every run), and the .blend by its source path, not by
+    the snapshot the bake reads: a log then reads the same from one bake to the next."""
+
+    def __init__(self, replacements: list[tuple[str, str]]) -> None:
+        super().__init__()
+        self.replacements = replacements
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        message = original = record.getMessage()
+        for old, new in self.replacements:
+            message = message.replace(old, new)
+        if message != original:
+            record.msg, record.args = message, None
+        return True
+
+
+@contextmanager
+def _paths_in_log(replacements: list[tuple[str, str]]):
+    handlers = list(logging.getLogger().handlers)
+    rewrite = _LoggedPaths(replacements)
+    for handler in handlers:
+        handler.addFilter(rewrite)
+    try:
+        yield
+    finally:
+        for handler in handlers:
+            handler.removeFilter(rewrite)
+
+
 def _store_step(done, task, cache_root: Path) -> StepResult:
     """Hash the staged files of a finished step and move them into its cache entry."""
     tmp, cache_dir = task.out_dir, cache_root / task.name / task.key
@@ -192,6 +224,11 @@ def _store_step(done, task, cache_root: Path) -> StepResult:
     return StepResult(
         task.name, task.key, cache_dir, files, done.data, options, False, done.seconds
     )
+
+
+def _files_summary(result: StepResult) -> str:
+    size = sum((result.dir / rel).stat().st_size for rel in result.files)
+    return f"{len(result.files)} files, {size / 1e6:.2f} MB"
 
 
 def build_manifest(scene: str, profile: str, blend: Path, blend_sha: str, results) -> dict:
@@ -237,25 +274,31 @@ def bake(
     from .executors import open_executor
 
     blend, baked_root = Path(blend), Path(baked_root)
+    if blend.is_dir():
+        hint = ""
+        if (blend / "manifest.json").exists():
+            hint = f" (a baked set: `seacabin-bake inspect {blend}` shows what it holds)"
+        raise BakeError(blend, f"is a folder, not a .blend file{hint}")
     if not blend.is_file():
         raise BakeError(blend, "file not found")
     check_scene_name(blend.stem, blend)
     with scene_lock(baked_root, blend.stem), blend_snapshot(blend) as snapshot:
-        executor = open_executor(scheduler, blend)
-        try:
-            return _bake_locked(
-                blend,
-                snapshot,
-                baked_root,
-                profile,
-                only,
-                force,
-                on_step,
-                progress_factory,
-                executor,
-            )
-        finally:
-            executor.close()
+        with _paths_in_log([(str(snapshot), str(blend)), (snapshot.name, blend.name)]):
+            executor = open_executor(scheduler, blend)
+            try:
+                return _bake_locked(
+                    blend,
+                    snapshot,
+                    baked_root,
+                    profile,
+                    only,
+                    force,
+                    on_step,
+                    progress_factory,
+                    executor,
+                )
+            finally:
+                executor.close()
 
 
 def _bake_locked(
@@ -300,10 +343,12 @@ def _bake_locked(
                     continue
                 options = step_options(module, profile)
                 key = _step_key(module, options, blend_sha, results)
+                log.debug("%s: key %s", name, key)
                 cached = _load_cached(cache_root / name / key, name, key, options)
                 rerun = force and (only is None or only == name)
                 if cached is not None and not rerun:
                     results[name] = cached
+                    log.info("%s: cached, %s", name, _files_summary(cached))
                     on_step(name, "cached")
                     continue
                 if only is not None and name != only and name not in _ancestors(only):
@@ -328,7 +373,8 @@ def _bake_locked(
             if not running:
                 break
             done = executor.next_done()
-            results[done.name] = _store_step(done, running.pop(done.name), cache_root)
+            results[done.name] = result = _store_step(done, running.pop(done.name), cache_root)
+            log.info("%s: ran in %.1f s, %s", done.name, result.seconds, _files_summary(result))
             report.timeline.extend(done.timeline)
             on_step(done.name, "done")
     finally:

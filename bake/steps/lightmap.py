@@ -112,7 +112,7 @@ def run(ctx: StepContext, options: Options) -> LightmapData | NoLightmapData:
             )
             for name in passes
         ]
-        results = ctx.run_cycles(jobs, lambda n: ctx.progress(0.9 * n / len(jobs)))
+        results = ctx.run_cycles(jobs, lambda f: ctx.progress(0.9 * f))
         result = results[0]
         indirect, direct = (np.load(Path(tmp) / f"{k}.npy").astype(np.float32) for k in passes)
     light = indirect + direct

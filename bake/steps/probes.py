@@ -112,7 +112,7 @@ def run(ctx: StepContext, options: Options) -> ProbesData:
         )
         for e, position in zip(out, positions, strict=True)
     ]
-    results = ctx.run_cycles(jobs, lambda n: ctx.progress(0.9 * n / len(jobs)))
+    results = ctx.run_cycles(jobs, lambda f: ctx.progress(0.95 * f))
     result = results[0]
     for e in out:
         if not (ctx.out_dir / e.file).is_file():
