@@ -75,6 +75,12 @@ def _bake_arguments(p: argparse.ArgumentParser) -> None:
         "--only", choices=pipeline.step_names(), help="run only this step (and missing inputs)"
     )
     p.add_argument("--force", action="store_true", help="rerun steps even when cached")
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run the steps on a Dask cluster: tcp://HOST:8786 (a running `dask scheduler`) "
+        "or local:N (N worker processes here); default: this process",
+    )
     _verbosity_arguments(p)
 
 
@@ -102,6 +108,7 @@ def bake_main(args: argparse.Namespace) -> int:
                 force=args.force,
                 on_step=progress.on_step,
                 progress_factory=progress.factory,
+                scheduler=args.scheduler,
             )
         except BakeError as exc:
             progress.stop()
