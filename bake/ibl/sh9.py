@@ -87,13 +87,16 @@ def irradiance_cube(faces: np.ndarray, size: int = IRRADIANCE_FACE) -> np.ndarra
     src = np.asarray(faces, np.float32)
     while src.shape[1] > max(size, IRRADIANCE_FACE):
         src = cubemap.downsample(src)
-    n = src.shape[1]
-    w_dirs = cubemap.face_directions(n).reshape(-1, 3)
-    omega = np.broadcast_to(cubemap.texel_solid_angles(n), (6, n, n)).reshape(-1)
-    weighted = src.reshape(-1, src.shape[-1]).astype(np.float64) * omega[:, None]
-    normals = cubemap.face_directions(size).reshape(-1, 3)
-    out = np.empty((normals.shape[0], src.shape[-1]))
+    n, channels = src.shape[1], src.shape[-1]
+    w_dirs = cubemap.face_directions(n).reshape(-1, 3).astype(np.float32)
+    omega = np.broadcast_to(cubemap.texel_solid_angles(n), (6, n, n)).reshape(-1, 1)
+    # (omega L, omega) side by side: numerator and denominator in one float32 product (sums of
+    # 6n^2 positive terms: 1e-6 relative, far under the lobe's discretisation)
+    weighted = np.hstack([src.reshape(-1, channels) * omega, omega]).astype(np.float32)
+    normals = cubemap.face_directions(size).reshape(-1, 3).astype(np.float32)
+    out = np.empty((normals.shape[0], channels), np.float32)
     for start in range(0, normals.shape[0], 1024):  # 1024 x 6n^2 weights at a time
         cos = np.maximum(normals[start : start + 1024] @ w_dirs.T, 0.0)
-        out[start : start + 1024] = (cos @ weighted) / (cos @ omega)[:, None]
-    return out.reshape(6, size, size, -1).astype(np.float32)
+        sums = cos @ weighted
+        out[start : start + 1024] = sums[:, :channels] / sums[:, channels:]
+    return out.reshape(6, size, size, channels)
