@@ -49,6 +49,9 @@ class Settings:
     sky: bool = True
     exposure: float = 0.0  # EV; scene-referred radiance is scaled by 2**exposure
     ambient: float = 0.03  # the small constant ambient used when IBL is off
+    # Culling and cheap early-outs that leave the picture as it is (runtime/culling.py); off
+    # draws and shades everything, the reference the tests and the bench compare against.
+    fast_paths: bool = True
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,7 @@ one sampler and one texture unit however many lamps there are.
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import moderngl
 import numpy as np
@@ -33,6 +33,9 @@ class LampShadows:
     layer: list[int]  # MAX_LAMPS: first layer of each lamp's cube, -1 where it has none
     radius: list[float]
     texel_angle: float
+    # MAX_LAMPS: metres beyond which lamp i's cube shadows everything (runtime/culling.py);
+    # infinity for a lamp without a cube or one that sees nothing in some direction.
+    reach: list[float] = field(default_factory=lambda: [np.inf] * MAX_LAMPS)
 
     def release(self) -> None:
         self.faces.release()
@@ -71,7 +74,26 @@ def load_lamp_shadows(ctx: moderngl.Context, bakeset: BakedSet, lamps: list) -> 
     if not cubes:
         return LampShadows(_faces(ctx, np.full((1, 1, 1), _NOTHING, np.float32)), layer, radius, 0)
     n = cubes[0].shape[1]
-    return LampShadows(_faces(ctx, np.concatenate(cubes).reshape(-1, n, n)), layer, radius, 2 / n)
+    reach = [np.inf] * MAX_LAMPS
+    for i in range(MAX_LAMPS):
+        if layer[i] >= 0:
+            reach[i] = cube_reach(cubes[layer[i] // 6], 2 / n)
+    faces = _faces(ctx, np.concatenate(cubes).reshape(-1, n, n))
+    return LampShadows(faces, layer, radius, 2 / n, reach)
+
+
+def cube_reach(cube: np.ndarray, texel_angle: float) -> float:
+    """Distance beyond which lamp_visibility (lamp_shadow.glsl) is 0 for every point.
+
+    Every tap reads at most the cube's farthest distance s_max; a point at distance r is
+    compared with ref >= r (1 - 3.5 texel_angle) - 0.002 (its normal offset of 1.5 texels and
+    bias of 2 texels + 2 mm), so once ref > s_max its centre tap finds a blocker and no filter
+    tap is lit. A cube that sees nothing in some direction (EMPTY) reaches everywhere.
+    """
+    far = float(np.max(cube))
+    if not np.isfinite(far) or far >= 0.5 * _NOTHING or 4.0 * texel_angle >= 1.0:
+        return float("inf")
+    return (far + 0.01) / (1.0 - 4.0 * texel_angle)
 
 
 def bind_lamp_shadows(program: moderngl.Program, shadows: LampShadows, enabled: bool) -> None:

@@ -73,6 +73,8 @@ class Stats:
     gpu_ms: dict[str, float] = field(default_factory=dict)  # PassTimers.results()
     size: tuple[int, int] = (0, 0)
     camera: str = ""
+    render_scale: float = 1.0  # runtime/motion_scale.py: below 1 while the camera moves
+    ocean_backend: str = ""  # runtime/ocean/backend_choice.py BackendChoice.describe()
 
 
 @dataclass
@@ -81,6 +83,19 @@ class PanelActions:
 
     preset: int | None = None
     screenshot: bool = False
+
+
+def summary_lines(stats: Stats) -> list[str]:
+    """The stats block's first lines: size, frame time, render scale, ocean backend."""
+    fps = 1000.0 / stats.frame_ms if stats.frame_ms > 0 else 0.0
+    w, h = stats.size
+    lines = [f"{w}x{h}  frame {stats.frame_ms:6.1f} ms  ({fps:5.1f} fps)"]
+    sw, sh = round(w * stats.render_scale), round(h * stats.render_scale)
+    moving = "  (moving)" if stats.render_scale < 1.0 else ""
+    lines.append(f"render scale {stats.render_scale:.2f}: {sw}x{sh}{moving}")
+    if stats.ocean_backend:
+        lines.append(stats.ocean_backend)
+    return lines
 
 
 class Panel:
@@ -199,9 +214,8 @@ class Panel:
         imgui.end_disabled()
 
     def _stats(self, stats: Stats) -> None:
-        fps = 1000.0 / stats.frame_ms if stats.frame_ms > 0 else 0.0
-        w, h = stats.size
-        imgui.text(f"{w}x{h}  frame {stats.frame_ms:6.1f} ms  ({fps:5.1f} fps)")
+        for line in summary_lines(stats):
+            imgui.text(line)
         if not stats.gpu_ms:
             imgui.text_disabled("GPU timers: waiting for results")
             return

@@ -25,6 +25,7 @@ from .camera_path import FlyCamera
 from .contract import MarkersData, OceanData
 from .frame import SHADOW_MODES, Settings
 from .gpu_timers import PassTimers
+from .motion_scale import MotionScale, scaled_size
 from .panel import OceanControls, Panel, PanelActions, Stats
 from .renderer import Renderer
 from .scene import Scene, unknown_preset
@@ -79,6 +80,10 @@ class Viewer(mglw.WindowConfig):
         # panel waits one frame: ImGui hides a window in its first frame while it fits it.
         self.pending_shots: list[tuple[bool, int]] = []
         self.frame_index = 0
+        self.motion = MotionScale()
+        self.last_view: np.ndarray | None = None
+        ocean = self.renderer.ocean
+        self.ocean_backend = ocean.backend_choice.describe() if ocean is not None else ""
 
     def _default_camera(self) -> FlyCamera:
         lo, hi = self.scene.bounds
@@ -94,8 +99,16 @@ class Viewer(mglw.WindowConfig):
     def on_render(self, time_s: float, frame_time: float) -> None:
         self._move(frame_time)
         w, h = self.wnd.buffer_size
-        self.renderer.resize((w, h))
-        frame = self.renderer.frame(self.fly.camera(w / max(h, 1)), time_s, self.settings)
+        camera = self.fly.camera(w / max(h, 1))
+        moving = self.last_view is not None and not np.array_equal(camera.view, self.last_view)
+        self.last_view = camera.view
+        old_scale = self.motion.scale
+        scale = self.motion.update(moving, time.perf_counter(), frame_time)
+        if scale != old_scale:
+            log.info("render scale %.2f", scale)
+        # The HDR frame at the scaled size; the post pass fills the whole window from it.
+        self.renderer.resize(scaled_size((w, h), scale))
+        frame = self.renderer.frame(camera, time_s, self.settings)
         self.renderer.render(frame, self.wnd.fbo)
         self._take_shots(with_panel=False)
         stats = Stats(
@@ -103,6 +116,8 @@ class Viewer(mglw.WindowConfig):
             gpu_ms=self.timers.results(),
             size=(w, h),
             camera=self.preset_names[self.panel.current_preset] if self.preset_names else "",
+            render_scale=scale,
+            ocean_backend=self.ocean_backend,
         )
         self.wnd.fbo.use()
         with self.timers.scope("panel"):

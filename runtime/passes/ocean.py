@@ -8,6 +8,7 @@ instanced tile grid with runtime/shaders/ocean_surface.glsl into the bound HDR f
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from statistics import NormalDist
 
@@ -20,6 +21,7 @@ from ..gl import is_software_rasterizer
 from ..glsl import ProgramCache
 from ..mathutil import gl_bytes
 from ..ocean import OceanSpectrum, load_spectrum
+from ..ocean.backend_choice import BackendChoice, choose_backend, time_updates
 from ..ocean.fft_cpu import CpuOceanFFT
 from ..ocean.fft_gpu import GpuOceanFFT, compute_supported
 from ..ocean.tiles import OceanTiles, TileLayout
@@ -124,7 +126,10 @@ class OceanPass:
         scene,
         backend: str = "auto",
         look: OceanLook | None = None,
+        measure: Callable[[object], float] | None = None,
     ) -> None:
+        """backend: "gpu", "cpu" or "auto" (time both, keep the faster: backend_choice.py);
+        measure(sim) -> ms replaces the timing of one backend's updates (tests)."""
         self.ctx, self.scene = ctx, scene
         self.look = look or OceanLook()
         data = scene.bakeset.read(OceanData)
@@ -135,12 +140,8 @@ class OceanPass:
         self._baked_lost: np.ndarray | None = None
         if self.spectrum.cascades > MAX_CASCADES:
             raise ValueError(f"{self.spectrum.cascades} ocean cascades, at most {MAX_CASCADES}")
-        use_gpu = backend == "gpu" or (backend == "auto" and compute_supported(ctx))
-        if use_gpu:
-            self.sim = GpuOceanFFT(ctx, programs, self.spectrum)
-        else:
-            log.info("ocean: numpy FFT fallback (GL %d, backend %s)", ctx.version_code, backend)
-            self.sim = CpuOceanFFT(ctx, self.spectrum)
+        self.sim, self.backend_choice = self._make_sim(ctx, programs, backend, measure)
+        log.info("%s", self.backend_choice.describe())
         # Grazing views need anisotropic filtering of the slopes; llvmpipe's costs 1000x.
         self.sim.slope.anisotropy = 1.0 if is_software_rasterizer(ctx) else self.look.anisotropy
         texels = [p / self.spectrum.n for p in self.spectrum.patch_sizes]
@@ -157,6 +158,21 @@ class OceanPass:
         self._dummy_depth = ctx.depth_texture((1, 1))
         self.scene_depth: moderngl.Texture | None = None
         self._set_static_uniforms(texels)
+
+    def _make_sim(self, ctx, programs, backend: str, measure) -> tuple[object, BackendChoice]:
+        if backend == "cpu" or (backend == "auto" and not compute_supported(ctx)):
+            why = "asked for" if backend == "cpu" else f"GL {ctx.version_code}: no compute shaders"
+            return CpuOceanFFT(ctx, self.spectrum), BackendChoice("cpu", {}, why)
+        gpu = GpuOceanFFT(ctx, programs, self.spectrum)
+        if backend == "gpu":
+            return gpu, BackendChoice("gpu", {}, "asked for")
+        cpu = CpuOceanFFT(ctx, self.spectrum)
+        measure = measure or (lambda sim: time_updates(sim, ctx.finish))
+        choice = choose_backend({sim.backend: measure(sim) for sim in (gpu, cpu)})
+        keep, drop = (gpu, cpu) if choice.backend == "gpu" else (cpu, gpu)
+        drop.release()
+        keep.time = None  # the timed updates' fields are not this frame's
+        return keep, choice
 
     def _set_static_uniforms(self, texels: list[float]) -> None:
         p, look, spec = self.program, self.look, self.spectrum

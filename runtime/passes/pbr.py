@@ -5,6 +5,7 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
+from ..culling import box_outside_planes, frustum_planes, lamp_mask
 from ..environment import MAX_PROBES, Lighting
 from ..frame import Frame
 from ..gl_raw import RawGL
@@ -61,6 +62,15 @@ class PbrPass:
         self.lighting: Lighting | None = scene.lighting  # None: no ibl step, constant ambient
         if self.lighting is not None:
             self._set_environment(self.lighting)
+        # Lamps each primitive's box can be lit by, with and without the lamps' shadow cubes
+        # (a lamp shadows everything beyond its cube's reach only while its cube is used).
+        n_lamps = len(scene.lamps)
+        self.all_lamps = (1 << n_lamps) - 1
+        unshadowed = [float("inf")] * n_lamps
+        self.lamp_masks = {
+            cubes: [lamp_mask(scene.lamps, reach, *prim.bounds) for prim in scene.primitives]
+            for cubes, reach in ((True, self.lamp_shadows.reach[:n_lamps]), (False, unshadowed))
+        }
 
     def _set_environment(self, lighting: Lighting) -> None:
         p = self.program
@@ -140,11 +150,13 @@ class PbrPass:
         if lightmap is not None:
             lightmap.use(LIGHTMAP_UNIT)
         self.ctx.front_face = "cw" if frame.mirrored else "ccw"
-        self._depth_prepass(frame)
+        drawn = self._drawn(frame)
+        self._depth_prepass(frame, drawn)
         self.ctx.depth_func = "<="  # the pre-pass's own depths pass, anything behind them fails
-        for prim, vao in zip(self.scene.primitives, self.vaos, strict=True):
-            if frame.mirrored and prim.is_mirror:
-                continue
+        masks = self.lamp_masks[bool(frame.settings.lamp_shadows)]
+        for index in drawn:
+            prim, vao = self.scene.primitives[index], self.vaos[index]
+            p["u_lamp_mask"] = masks[index] if frame.settings.fast_paths else self.all_lamps
             m = prim.material
             p["u_base_color"] = tuple(m.base_color)
             p["u_metallic"] = m.metallic
@@ -166,7 +178,20 @@ class PbrPass:
         self.ctx.disable(moderngl.CULL_FACE)
         self.ctx.front_face = "ccw"
 
-    def _depth_prepass(self, frame: Frame) -> None:
+    def _drawn(self, frame: Frame) -> list[int]:
+        """Indices of the primitives this view draws: a reflected view leaves mirrors out, and
+        (with Settings.fast_paths) boxes wholly outside the view frustum are culled."""
+        planes = frustum_planes(frame.camera.view_proj) if frame.settings.fast_paths else None
+        drawn = []
+        for index, prim in enumerate(self.scene.primitives):
+            if frame.mirrored and prim.is_mirror:
+                continue
+            if planes is not None and box_outside_planes(planes, *prim.bounds):
+                continue
+            drawn.append(index)
+        return drawn
+
+    def _depth_prepass(self, frame: Frame, drawn: list[int]) -> None:
         """Depths of every primitive the shading pass draws, culled as it culls them."""
         p = self.depth_program
         p["u_view_proj"].write(gl_bytes(frame.camera.view_proj))
@@ -174,9 +199,8 @@ class PbrPass:
         # Raw glColorMask, as the mirror pass does: moderngl applies a framebuffer's mask only
         # when it believes that framebuffer bound, which raw binds elsewhere can make untrue.
         self.raw.ColorMask(0, 0, 0, 0)
-        for prim, vao in zip(self.scene.primitives, self.depth_vaos, strict=True):
-            if frame.mirrored and prim.is_mirror:
-                continue
+        for index in drawn:
+            prim, vao = self.scene.primitives[index], self.depth_vaos[index]
             if prim.material.double_sided:
                 self.ctx.disable(moderngl.CULL_FACE)
             else:

@@ -50,6 +50,7 @@ uniform vec3 u_lamp_pos[MAX_LAMPS];
 uniform vec3 u_lamp_intensity[MAX_LAMPS];  // W/sr, colour included
 uniform vec3 u_lamp_dir[MAX_LAMPS];        // direction a spot points; zero for point lamps
 uniform vec2 u_lamp_cone[MAX_LAMPS];       // (cos outer, cos inner)
+uniform int u_lamp_mask;  // bit i: lamp i can reach this draw's box (runtime/culling.py)
 
 uniform vec4 u_base_color;
 uniform float u_metallic;
@@ -170,6 +171,7 @@ void main() {
     vec3 color = sun_visibility * brdf_direct(N, V, Ls, base.rgb, metallic, roughness,
                                               u_sun_irradiance);
     for (int i = 0; i < u_lamp_count; ++i) {
+        if ((u_lamp_mask & (1 << i)) == 0) continue;  // uniform per draw: no divergence
         vec3 d = u_lamp_pos[i] - v_world;
         float dist2 = max(dot(d, d), 1e-4);
         vec3 L = d * inversesqrt(dist2);
