@@ -8,8 +8,7 @@ calls both versions have). The old code cannot read today's baked set (the manif
 changed), so the old commit bakes the cabin once with its own pipeline into a cache folder
 (SEACABIN_BENCH_OLD_BAKED overrides it). Each path renders in its own process with
 LP_NUM_THREADS=0, so that process's CPU time is the frame's rendering work even on a loaded
-machine; wall time is reported beside it. Old and new run twice, alternating, and the smaller
-median of the two runs is kept.
+machine; wall time is reported beside it (it is not steady on a loaded machine).
 
 Rows: CPU and wall ms per frame for each path, the ratios old/new (goal >= 3), and mean FLIP
 between the old and new frames and between today's unoptimized and optimized frames (at full
@@ -38,8 +37,10 @@ log = logging.getLogger(__name__)
 ROOT = Path(__file__).resolve().parent.parent
 OLD_COMMIT = "97fb1d0"
 SIZE = "1280x720"
-FRAMES = int(os.environ.get("SEACABIN_BENCH_FRAMES", "3"))
-ROUNDS = int(os.environ.get("SEACABIN_BENCH_ROUNDS", "2"))
+# CPU time with LP_NUM_THREADS=0 varies little from frame to frame, so one frame a preset
+# suffices; more rounds alternate old and new again and keep the least disturbed.
+FRAMES = int(os.environ.get("SEACABIN_BENCH_FRAMES", "1"))
+ROUNDS = int(os.environ.get("SEACABIN_BENCH_ROUNDS", "1"))
 CACHE = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "seacabin-bench"
 
 

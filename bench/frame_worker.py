@@ -32,7 +32,7 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--baked", type=Path, required=True)
     ap.add_argument("--out", type=Path, required=True, help="folder for one PNG per preset")
     ap.add_argument("--size", default="1280x720")
-    ap.add_argument("--frames", type=int, default=3)
+    ap.add_argument("--frames", type=int, default=1)
     ap.add_argument("--variants", default="default", help="comma list: default, unoptimized")
     args = ap.parse_args(argv)
     size = tuple(int(v) for v in args.size.split("x"))
@@ -44,9 +44,10 @@ def main(argv: list[str]) -> int:
     result: dict[str, dict] = {}
     for variant in args.variants.split(","):
         settings = Settings() if variant == "default" else Settings(fast_paths=False)
-        for name, preset in scene.cameras.items():
+        for index, (name, preset) in enumerate(scene.cameras.items()):
             camera = camera_from_preset(preset, size[0] / size[1])  # old: a dict, same camera
-            image = render_image(renderer, output, camera, settings)  # warm-up: shader caches
+            if index == 0:  # warm-up: llvmpipe compiles a shader variant at its first draw
+                render_image(renderer, output, camera, settings)
             cpu, wall = [], []
             for _ in range(args.frames):
                 c0, w0 = time.process_time(), time.perf_counter()

@@ -17,6 +17,7 @@ from pathlib import Path
 
 from .bakeset import BakedSet, BakedSetError
 from .frame import SHADOW_MODES, Settings
+from .motion_scale import MotionScale
 from .scene import UnknownPresetError
 
 log = logging.getLogger("seacabin-view")
@@ -78,6 +79,13 @@ def parser() -> argparse.ArgumentParser:
         metavar="LAMBDA",
         help="horizontal displacement lambda (default: the baked value)",
     )
+    p.add_argument(
+        "--moving-fps",
+        type=float,
+        default=1.0 / MotionScale.target_s,
+        metavar="FPS",
+        help="window: frame rate aimed at while the camera moves (the render scale follows)",
+    )
     p.add_argument("-v", "--verbose", action="store_true")
     return p
 
@@ -132,7 +140,7 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         from .viewer import run_viewer
 
-        return run_viewer(bakeset, args.size, settings, args.camera)
+        return run_viewer(bakeset, args.size, settings, args.camera, moving_fps=args.moving_fps)
     except BakedSetError as exc:
         print(f"seacabin-view: error: {exc}", file=sys.stderr)  # noqa: T201
         return 2

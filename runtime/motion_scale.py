@@ -19,7 +19,7 @@ class MotionScale:
     target_s: float = 0.2  # 5 fps while moving
     settle_s: float = 0.25  # still this long: refine to full resolution
     min_scale: float = 0.25
-    max_moving_scale: float = 0.75  # moving is never drawn at full size: it would not pay
+    max_moving_scale: float = 1.0  # a GPU that meets the target moves at full size
     scale: float = 1.0
     _still_since: float | None = None
     _moving_scale: float = 0.5
@@ -29,7 +29,7 @@ class MotionScale:
         at the current `scale` (0 when unknown)."""
         if moving:
             self._still_since = None
-            if self.scale < 1.0 and last_frame_s > 0.0:  # a moving frame's time: adapt
+            if last_frame_s > 0.0:  # the last frame's time at the current scale: adapt
                 wanted = self.scale * math.sqrt(self.target_s / last_frame_s)
                 self._moving_scale = min(max(wanted, self.min_scale), self.max_moving_scale)
             self.scale = self._rounded(self._moving_scale)

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import moderngl
 import numpy as np
+from scipy.ndimage import maximum_filter, minimum_filter
 from scipy.stats import qmc
 
 from .bakeset import BakedSet
@@ -28,6 +29,8 @@ log = logging.getLogger(__name__)
 SHADOW_TEXTURE_UNIT = 8  # above the PBR material units (0-3) and IBL's
 MAX_TAPS = 64  # runtime/shaders/shadow.glsl SHADOW_MAX_TAPS
 MAX_RADIUS_TEXELS = 24.0
+BOUNDS_UNIT = 19  # above the lightmap's (runtime/lightmap.py)
+BOUNDS_TILE = 8  # texels a side of one depth-bounds tile (runtime/shaders/shadow.glsl)
 MODES = {name: index for index, name in enumerate(SHADOW_MODES)}
 # NDC [-1, 1]^3 -> [0, 1]^3: texture coordinates and window depth (glDepthRange 0..1).
 _NDC_TO_TEXTURE = np.array(
@@ -75,6 +78,9 @@ class ShadowMap:
     bias: tuple[float, float, float]  # constant, slope, normal offset (texels)
     pcf_radius: float  # texels
     sun_angle: float  # angular diameter, radians
+    # RGBA32F, a texel per BOUNDS_TILE^2 tile: (min, max) stored depth within reach of a PCF
+    # kernel (RG) and of PCSS's largest search (BA) around any point of the tile.
+    bounds: moderngl.Texture | None = None
 
     @classmethod
     def from_data(cls, ctx: moderngl.Context, data: ShadowData, depth: np.ndarray) -> ShadowMap:
@@ -86,6 +92,14 @@ class ShadowMap:
         texture.repeat_x = texture.repeat_y = False
         matrix = _NDC_TO_TEXTURE @ np.asarray(data.view_proj, np.float64)
         b = data.bias
+        texel_uv = min(data.extent[0] / w, data.extent[1] / h)  # metres, the finer axis
+        reach = [r * data.texel_size / texel_uv for r in (data.pcf_radius, MAX_RADIUS_TEXELS)]
+        bounds = depth_bounds(depth, BOUNDS_TILE, reach)
+        bounds_texture = None
+        if bounds is not None:
+            bh, bw = bounds.shape[:2]
+            bounds_texture = ctx.texture((bw, bh), 4, bounds.tobytes(), dtype="f4")
+            bounds_texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
         return cls(
             texture=texture,
             matrix=matrix,
@@ -96,10 +110,31 @@ class ShadowMap:
             bias=(b.constant, b.slope, b.normal_offset),
             pcf_radius=data.pcf_radius,
             sun_angle=data.sun_angle,
+            bounds=bounds_texture,
         )
 
     def release(self) -> None:
         self.texture.release()
+        if self.bounds is not None:
+            self.bounds.release()
+
+
+def depth_bounds(depth: np.ndarray, tile: int, reach_texels: list[float]) -> np.ndarray | None:
+    """(h / tile, w / tile, 2 * len(reach)) float32: for each tile and each reach r (texels),
+    the min and max stored depth over every texel a tap within r texels of a point in the tile
+    can gather (r plus the 2x2 gather, rounded up to whole tiles; the map clamps at its edges,
+    which the "nearest" border repeats). None when the map is not a whole number of tiles."""
+    h, w = depth.shape
+    if h % tile or w % tile:
+        return None
+    tiles = depth.reshape(h // tile, tile, w // tile, tile)
+    lo, hi = tiles.min(axis=(1, 3)), tiles.max(axis=(1, 3))
+    out = []
+    for r in reach_texels:
+        k = int(np.ceil((r + 1.5) / tile))  # tiles each side that the footprint can touch
+        out += [minimum_filter(lo, 2 * k + 1, mode="nearest")]
+        out += [maximum_filter(hi, 2 * k + 1, mode="nearest")]
+    return np.ascontiguousarray(np.stack(out, axis=-1), np.float32)
 
 
 def load_shadow_map(ctx: moderngl.Context, bakeset: BakedSet) -> ShadowMap | None:
@@ -154,3 +189,9 @@ def bind_sun_shadow(
     _set(program, "u_shadow_pcf_radius", shadow.pcf_radius)
     _set(program, "u_shadow_tan_half_angle", float(np.tan(0.5 * shadow.sun_angle)))
     _set(program, "u_shadow_max_radius", MAX_RADIUS_TEXELS)
+    use_bounds = shadow.bounds is not None and settings.fast_paths
+    _set(program, "u_shadow_bounds_on", use_bounds)
+    if use_bounds:
+        shadow.bounds.use(BOUNDS_UNIT)
+        _set(program, "u_shadow_bounds", BOUNDS_UNIT)
+        _set(program, "u_shadow_bounds_tile", BOUNDS_TILE)

@@ -60,6 +60,7 @@ class Viewer(mglw.WindowConfig):
     bakeset: BakedSet
     settings: Settings
     start_camera: str | None = None
+    moving_fps: float = 1.0 / MotionScale.target_s
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
@@ -80,7 +81,7 @@ class Viewer(mglw.WindowConfig):
         # panel waits one frame: ImGui hides a window in its first frame while it fits it.
         self.pending_shots: list[tuple[bool, int]] = []
         self.frame_index = 0
-        self.motion = MotionScale()
+        self.motion = MotionScale(target_s=1.0 / max(self.moving_fps, 1e-3))
         self.last_view: np.ndarray | None = None
         ocean = self.renderer.ocean
         self.ocean_backend = ocean.backend_choice.describe() if ocean is not None else ""
@@ -104,12 +105,13 @@ class Viewer(mglw.WindowConfig):
         self.last_view = camera.view
         old_scale = self.motion.scale
         scale = self.motion.update(moving, time.perf_counter(), frame_time)
-        if scale != old_scale:
-            log.info("render scale %.2f", scale)
         # The HDR frame at the scaled size; the post pass fills the whole window from it.
         self.renderer.resize(scaled_size((w, h), scale))
         frame = self.renderer.frame(camera, time_s, self.settings)
         self.renderer.render(frame, self.wnd.fbo)
+        if scale != old_scale:
+            self.ctx.finish()  # logged once drawn: the tests time the refinement by it
+            log.info("render scale %.2f: %dx%d drawn", scale, *self.renderer.target.size)
         self._take_shots(with_panel=False)
         stats = Stats(
             frame_ms=1000.0 * sum(self.frame_times) / max(len(self.frame_times), 1),
@@ -241,7 +243,11 @@ def window_problem() -> str | None:
 
 
 def run_viewer(
-    bakeset: BakedSet, size: tuple[int, int], settings: Settings, camera: str | None
+    bakeset: BakedSet,
+    size: tuple[int, int],
+    settings: Settings,
+    camera: str | None,
+    moving_fps: float = 1.0 / MotionScale.target_s,
 ) -> int:
     problem = window_problem()
     if problem:
@@ -256,6 +262,7 @@ def run_viewer(
         raise unknown_preset(camera, names)
     Viewer.bakeset, Viewer.settings, Viewer.start_camera = bakeset, settings, camera
     Viewer.window_size = size
+    Viewer.moving_fps = moving_fps
     Viewer.log_level = logging.INFO if log.isEnabledFor(logging.DEBUG) else logging.WARNING
     t0 = time.perf_counter()
     mglw.run_window_config(Viewer, args=["--window", "glfw"])

@@ -30,6 +30,11 @@ uniform vec3 u_shadow_bias;               // constant, slope-scaled, normal offs
 uniform float u_shadow_pcf_radius;        // texels (of u_shadow_texel)
 uniform float u_shadow_tan_half_angle;    // tan(sun angular diameter / 2)
 uniform float u_shadow_max_radius;        // texels; caps PCSS search and filter
+// Depth bounds (runtime/shadow_map.py depth_bounds): per tile of u_shadow_bounds_tile texels,
+// (min, max) stored depth within a PCF kernel's reach (xy) and PCSS's largest (zw).
+uniform bool u_shadow_bounds_on;
+uniform sampler2D u_shadow_bounds;
+uniform int u_shadow_bounds_tile;
 
 // Interleaved gradient noise (Jimenez 2014, "Next Generation Post Processing in Call of Duty:
 // Advanced Warfare", SIGGRAPH course): per-pixel rotation of the kernel.
@@ -142,6 +147,25 @@ float sun_shadow(vec3 world_pos, vec3 geometric_normal, float NdotL) {
     }
     float bias = (u_shadow_bias.x + u_shadow_bias.y * tan_i) * u_shadow_texel
                / u_shadow_depth_range;
+    if (u_shadow_bounds_on) {
+        // Every tap compares a receiver depth within `spread` of s.z - bias (the receiver
+        // plane over the kernel's reach) with a stored depth within the tile's bounds: all
+        // lit when the farthest receiver is in front of the nearest depth (PCF and PCSS: no
+        // blocker), all dark when the nearest is behind the farthest (PCF only; PCSS's cone
+        // test may count no blocker there). Exact: the same answer the taps would give.
+        vec2 size = vec2(textureSize(u_shadow_map, 0));
+        ivec2 tile = min(ivec2(s.xy * size) / u_shadow_bounds_tile,
+                         textureSize(u_shadow_bounds, 0) - 1);
+        vec4 b = texelFetch(u_shadow_bounds, tile, 0);
+        float radius = u_shadow_mode == 2 ? u_shadow_max_radius * u_shadow_texel
+                                          : u_shadow_pcf_radius * u_shadow_texel;
+        vec2 reach = radius / u_shadow_extent + 1.5 / size;  // uv, taps plus their gather
+        float spread = dot(abs(grad), reach);
+        float ref = s.z - bias;
+        vec2 bounds = u_shadow_mode == 2 ? b.zw : b.xy;
+        if (ref + spread <= bounds.x) return 1.0;
+        if (u_shadow_mode == 1 && ref - spread > bounds.y) return 0.0;
+    }
     mat2 rot = shadow_rotation();
     if (u_shadow_mode == 2) return shadow_pcss(s, grad, bias, rot);
     return shadow_pcf(s, grad, bias, u_shadow_pcf_radius * u_shadow_texel, rot);

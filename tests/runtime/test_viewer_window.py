@@ -63,7 +63,7 @@ def two_preset_scene(baked_test_scene, tmp_path) -> Path:
 
 
 class Viewer:
-    def __init__(self, display: str, baked: Path, cwd: Path) -> None:
+    def __init__(self, display: str, baked: Path, cwd: Path, *extra: str) -> None:
         self.env = dict(os.environ, DISPLAY=display)
         self.cwd = cwd
         self.log = cwd / "viewer.log"
@@ -71,7 +71,7 @@ class Viewer:
         # --no-ocean: the sea moves with time, everything else is still, so pictures taken a
         # moment apart are equal unless a key changed something (C turns the sea on below).
         cmd = [sys.executable, "-m", "runtime.cli", "--baked", str(baked), "--size", size]
-        cmd.append("--no-ocean")
+        cmd += ["--no-ocean", *extra]
         with open(self.log, "w") as log:
             self.proc = subprocess.Popen(cmd, cwd=cwd, env=self.env, stdout=log, stderr=log)
         self._wait(lambda: "viewer ready" in self.log.read_text(), "the first frame")
@@ -157,6 +157,53 @@ def test_viewer_keys_and_screenshots(display, two_preset_scene, tmp_path):
 
         names = [p.name for p in viewer.shots()]
         assert len(names) == len(set(names)) == 15  # every shot above, none overwritten
+        viewer.keys("Escape")
+        assert viewer.proc.wait(timeout=30) == 0
+    finally:
+        if viewer.proc.poll() is None:
+            viewer.proc.kill()
+
+
+def _scale_lines(log: str) -> list[tuple[float, str]]:
+    """(scale, size) of each 'render scale S: WxH drawn' line, in order."""
+    out = []
+    for line in log.splitlines():
+        if line.startswith("render scale "):
+            scale, rest = line[len("render scale ") :].split(":", 1)
+            out.append((float(scale), rest.split()[0]))
+    return out
+
+
+def test_render_scale_drops_while_moving_and_returns(display, baked_test_scene, tmp_path):
+    """Dragging the mouse turns the camera (yaw has no bound, so it moves for as long as the
+    drag lasts): frames are drawn smaller than the window (the test scene is cheap, so
+    --moving-fps asks for more frames than llvmpipe gives at full size), and only smaller;
+    after the drag stops the viewer draws a full-resolution frame again. The seconds from
+    the release to that frame are printed (the goal is 1 s; a loaded machine stretches it)."""
+    viewer = Viewer(display, baked_test_scene, tmp_path, "--moving-fps", "500")
+    try:
+        assert _scale_lines(viewer.log.read_text()) == []  # still: full size from the start
+        w, h = SIZE
+        viewer.xdotool("mousemove", "--window", viewer.window, str(w - 60), str(h // 2))
+        viewer.xdotool("mousedown", "1")
+        t0 = time.monotonic()
+        while not _scale_lines(viewer.log.read_text()) or time.monotonic() - t0 < 1.5:
+            viewer.xdotool("mousemove_relative", "--", "-3", "0")
+            time.sleep(0.05)
+            assert time.monotonic() - t0 < TIMEOUT, viewer.log.read_text()
+        moving = _scale_lines(viewer.log.read_text())
+        viewer.xdotool("mouseup", "1")
+        released = time.monotonic()
+        viewer._wait(
+            lambda: _scale_lines(viewer.log.read_text())[-1][0] == 1.0, "full size again", 60.0
+        )
+        refine_s = time.monotonic() - released
+        lines = _scale_lines(viewer.log.read_text())
+        print("render scales:", lines, f"full size {refine_s:.2f} s after release")  # noqa: T201
+        assert moving and all(scale < 1.0 for scale, _ in moving), moving
+        low = moving[0]
+        assert low[1] == f"{round(w * low[0])}x{round(h * low[0])}"
+        assert lines[-1] == (1.0, f"{w}x{h}")
         viewer.keys("Escape")
         assert viewer.proc.wait(timeout=30) == 0
     finally:
