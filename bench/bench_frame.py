@@ -11,8 +11,10 @@ LP_NUM_THREADS=0, so that process's CPU time is the frame's rendering work even 
 machine; wall time is reported beside it (it is not steady on a loaded machine).
 
 Rows: CPU and wall ms per frame for each path, the ratios old/new (goal >= 3), and mean FLIP
-between the old and new frames and between today's unoptimized and optimized frames (at full
-resolution; the latter must stay < 0.01: the fast paths must not change the picture).
+between today's unoptimized and optimized frames (full resolution; must stay < 0.01: the fast
+paths must not change the picture) and between the old and new frames. The latter is large:
+the cabin's presets, materials and lighting (lightmaps, lamp shadows) changed since the old
+commit, so the picture check is the one against today's unoptimized path.
 """
 
 from __future__ import annotations

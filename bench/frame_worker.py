@@ -42,10 +42,13 @@ def main(argv: list[str]) -> int:
     output = OffscreenOutput(ctx, size)
     args.out.mkdir(parents=True, exist_ok=True)
     result: dict[str, dict] = {}
-    for variant in args.variants.split(","):
-        settings = Settings() if variant == "default" else Settings(fast_paths=False)
-        for index, (name, preset) in enumerate(scene.cameras.items()):
-            camera = camera_from_preset(preset, size[0] / size[1])  # old: a dict, same camera
+    # Variants of one preset back to back: the ocean's tile grid follows the camera with
+    # hysteresis, so a frame depends a little on the camera before it.
+    variants = args.variants.split(",")
+    for index, (name, preset) in enumerate(scene.cameras.items()):
+        camera = camera_from_preset(preset, size[0] / size[1])  # old: a dict, same camera
+        for variant in variants:
+            settings = Settings() if variant == "default" else Settings(fast_paths=False)
             if index == 0:  # warm-up: llvmpipe compiles a shader variant at its first draw
                 render_image(renderer, output, camera, settings)
             cpu, wall = [], []
