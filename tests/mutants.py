@@ -43,6 +43,14 @@ LIGHTMAP_ATLAS = "tests/bake/test_lightmap_atlas.py"
 CUBE_FACE = "tests/runtime/test_cube_face.py"
 LAMP_CUBES = "tests/bake/test_lamp_cubes.py"
 FIXTURE_ROOM = "tests/e2e/test_fixture_room_fidelity.py"
+CULLING = "tests/runtime/test_culling.py"
+FAST_PATHS = "tests/e2e/test_fast_paths.py"
+DEPTH_BOUNDS = "tests/runtime/test_shadow_depth_bounds.py"
+OCEAN_CHOICE = "tests/runtime/test_ocean_backend_choice.py"
+MOTION_SCALE = "tests/runtime/test_motion_scale.py"
+VIEWER_WINDOW = (
+    "tests/runtime/test_viewer_window.py::test_render_scale_drops_while_moving_and_returns"
+)
 
 
 @dataclass(frozen=True)
@@ -420,6 +428,55 @@ MUTANTS = (
         "        options.texels_per_unit = density\n",
         "        options.texels_per_unit = 0.0\n",
         (LIGHTMAP_ATLAS,),
+    ),
+    Mutant(
+        "cull-negative-vertex",
+        "runtime/culling.py",
+        "corner = np.where(normals >= 0.0, hi, lo)",
+        "corner = np.where(normals >= 0.0, lo, hi)",
+        (CULLING,),
+    ),
+    Mutant(
+        "cull-transposed-matrix",
+        "runtime/passes/pbr.py",
+        "planes = frustum_planes(frame.camera.view_proj) if",
+        "planes = frustum_planes(frame.camera.view_proj.T) if",
+        (FAST_PATHS,),
+    ),
+    Mutant(
+        "lamp-reach-too-short",
+        "runtime/lamp_shadows.py",
+        "return (far + 0.01) / (1.0 - 4.0 * texel_angle)",
+        "return 0.5 * far",
+        (FAST_PATHS,),
+    ),
+    Mutant(
+        "spot-cone-without-box",
+        "runtime/culling.py",
+        "return bool(angle_to_axis > half_angle + widening)",
+        "return bool(angle_to_axis > half_angle)",
+        (CULLING,),
+    ),
+    Mutant(
+        "shadow-bounds-no-gather-margin",
+        "runtime/shadow_map.py",
+        "k = int(np.ceil((r + 1.5) / tile))",
+        "k = int(np.ceil(r / tile))",
+        (DEPTH_BOUNDS,),
+    ),
+    Mutant(
+        "ocean-slower-backend",
+        "runtime/ocean/backend_choice.py",
+        'backend = "gpu" if gpu <= cpu else "cpu"',
+        'backend = "gpu" if gpu >= cpu else "cpu"',
+        (OCEAN_CHOICE,),
+    ),
+    Mutant(
+        "motion-never-refines",
+        "runtime/motion_scale.py",
+        "if now - self._still_since >= self.settle_s:",
+        "if now - self._still_since >= 1e9:",
+        (MOTION_SCALE, VIEWER_WINDOW),
     ),
 )
 
