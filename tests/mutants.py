@@ -455,9 +455,9 @@ MUTANTS = (
     ),
     Mutant(
         "log-temporary-paths",
-        "bake/pipeline.py",
-        '    with _paths_in_log([(f"{tmp}/", ""), (str(tmp), module.NAME)]):\n',
-        "    with _paths_in_log([]):\n",
+        "bake/executors.py",
+        '        with _paths_in_log([(f"{task.out_dir}/", ""), (str(task.out_dir), task.name)]):\n',
+        "        with _paths_in_log([]):\n",
         (BAKE_LOG,),
     ),
     Mutant(
