@@ -440,6 +440,13 @@ MUTANTS = (
         (SHADING,),
     ),
     Mutant(
+        "usd-lights-dropped",
+        "bake/steps/usd.py",
+        "    for light in model.lights:\n",
+        "    for light in model.lights[:0]:\n",
+        ("tests/bake/test_usd.py::test_validation_passes_and_can_fail",),
+    ),
+    Mutant(
         "child-progress-at-the-end",
         "bake/blender.py",
         "                for line in proc.stdout:\n",
