@@ -148,9 +148,18 @@ def code_hash(step_file: Path, root: Path = REPO) -> str:
     return h.hexdigest()
 
 
+def _input_files(module, deps: dict[str, StepResult]) -> dict[str, str]:
+    """sha256 of the files outside the .blend a step reads (a world's HDRI), by content:
+    a step may name them with `input_files(deps)`."""
+    named = getattr(module, "input_files", None)
+    return {str(p): sha256_file(p) for p in named(deps)} if named else {}
+
+
 def _step_key(module, options, blend_sha: str, deps: dict[str, StepResult]) -> str:
+    extra = _input_files(module, deps)
     return _sha256_json(
         {
+            **({"input_files": extra} if extra else {}),
             "schema": SCHEMA_VERSION,
             "step": module.NAME,
             "code": code_hash(Path(inspect.getfile(module))),

@@ -170,9 +170,36 @@ def _lights(scene) -> list[str]:
     return problems
 
 
+def _world_hdri(world, env) -> list:
+    """An Environment Texture world: one linked equirectangular image, lit at a constant
+    strength, with the default mapping (the bake reads the image's pixels itself)."""
+    where = f"world '{world.name}'"
+    if env.image is None:
+        return [f"{where}: its Environment Texture has no image"]
+    problems = []
+    if env.projection != "EQUIRECTANGULAR":
+        problems.append(f"{where}: the Environment Texture is {env.projection}, not equirect")
+    if env.inputs["Vector"].is_linked:
+        problems.append(
+            f"{where}: the Environment Texture's Vector input is linked (rotate the "
+            "image itself, and the SUN lamp with it)"
+        )
+    bgs = [n for n in world.node_tree.nodes if n.type == "BACKGROUND"]
+    if len(bgs) != 1 or bgs[0].inputs["Strength"].is_linked:
+        problems.append(f"{where}: an HDRI world needs one Background node, strength unlinked")
+    if env.image.packed_file is not None:  # a missing file: _geometry's image check names it
+        problems.append(f"{where}: image '{env.image.name}' is packed; keep the HDRI as a file")
+    return problems
+
+
 def _world(scene) -> list[str]:
     world = scene.world
     tree = world.node_tree if world is not None else None
+    env = next((n for n in tree.nodes if n.type == "TEX_ENVIRONMENT"), None) if tree else None
+    if env is not None:
+        if any(n.type == "TEX_SKY" for n in tree.nodes):
+            return [f"world '{world.name}': both a Sky Texture and an Environment Texture"]
+        return _world_hdri(world, env)
     sky = next((n for n in tree.nodes if n.type == "TEX_SKY"), None) if tree else None
     sun_lamps = suns(scene)
     if sky is None or not sun_lamps:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-import bpy  # noqa: F401 - mathutils is importable only once bpy is loaded
+import bpy  # mathutils is importable only once bpy is loaded
 from contract import capture_point
 from job import JobError
 from mathutils import Vector
@@ -47,6 +47,19 @@ def _sun(scene, blend) -> dict:
         "strength": float(sun.data.energy),  # irradiance, W/m^2 as Cycles uses it
         "angle": float(sun.data.angle),  # angular diameter, radians
     }
+
+
+def world_hdri(scene) -> dict | None:
+    """The world's Environment Texture as {file, strength}, or None (a physical-sky world).
+    blender_scripts/contract.py has already checked that it is one plain, linked image."""
+    world = scene.world
+    tree = world.node_tree if world is not None else None
+    env = next((n for n in tree.nodes if n.type == "TEX_ENVIRONMENT"), None) if tree else None
+    if env is None or env.image is None:
+        return None
+    bg = next((n for n in tree.nodes if n.type == "BACKGROUND"), None)
+    strength = float(bg.inputs["Strength"].default_value) if bg is not None else 1.0
+    return {"file": bpy.path.abspath(env.image.filepath), "strength": strength}
 
 
 def _mirror(obj, blend) -> dict:
@@ -146,4 +159,5 @@ def read_markers(scene, blend: str) -> dict:
             for o in by_role("probe")
         ],
         "cameras": [_camera(o, scene) for o in cameras],
+        "world_hdri": world_hdri(scene),
     }

@@ -53,7 +53,18 @@ def blend_sky(scene) -> dict | None:
 
 
 def resolve_sky(scene, job: dict) -> dict:
-    """Job defaults, overridden by the .blend world's physical sky where it has one."""
+    """Job defaults, overridden by the .blend world's physical sky where it has one; an HDRI
+    world (job["hdri"], prepared by bake/hdri_world.py) replaces the sky altogether."""
+    if job.get("hdri"):
+        hdri = job["hdri"]
+        return {
+            "sky_type": "ENVIRONMENT_TEXTURE",
+            "source": f"blend world: {hdri['name']}",
+            "strength": hdri["strength"],
+            "hdri": hdri,
+            "disc_irradiance": hdri["removed_irradiance"],
+            "altitude": 0.0,
+        }
     settings = dict(job["sky_defaults"])
     from_blend = blend_sky(scene)
     settings.update(from_blend or {})
@@ -84,6 +95,16 @@ def _sky_node(nt, settings: dict, sun: dict, disc: bool):
     return sky
 
 
+def _hdri_node(nt, settings: dict, sun: dict, disc: bool):
+    """The world's HDRI: as photographed (disc=True, camera rays only) or with its sun disc
+    removed (bake/hdri_world.py), Blender's default equirectangular mapping."""
+    env = nt.nodes.new("ShaderNodeTexEnvironment")
+    path = settings["hdri"]["display" if disc else "ibl"]
+    env.image = bpy.data.images.load(path, check_existing=True)
+    env.interpolation, env.projection = "Linear", "EQUIRECTANGULAR"
+    return env
+
+
 def build_world(settings: dict, sun: dict, display: bool, map_resolution: int):
     """A world of the physical sky alone, its sun where the sun lamp is, without its disc.
 
@@ -105,7 +126,8 @@ def build_world(settings: dict, sun: dict, display: bool, map_resolution: int):
 
     def background(disc: bool):
         bg = nt.nodes.new("ShaderNodeBackground")
-        nt.links.new(_sky_node(nt, settings, sun, disc).outputs["Color"], bg.inputs["Color"])
+        make = _hdri_node if settings.get("hdri") else _sky_node
+        nt.links.new(make(nt, settings, sun, disc).outputs["Color"], bg.inputs["Color"])
         bg.inputs["Strength"].default_value = settings["strength"]
         return bg.outputs["Background"]
 

@@ -89,6 +89,14 @@ class CameraPreset:
 
 
 @dataclass(frozen=True)
+class WorldHdri:
+    """A world lit by an Environment Texture (bake/hdri_world.py) instead of a physical sky."""
+
+    file: str  # the equirectangular HDR image, absolute
+    strength: float  # the world Background's strength
+
+
+@dataclass(frozen=True)
 class MarkersData:
     STEP: ClassVar[str] = "markers"
     sun: SunMarker
@@ -97,6 +105,7 @@ class MarkersData:
     camera_box: Box | None
     probes: tuple[ProbeMarker, ...]
     cameras: tuple[CameraPreset, ...]
+    world_hdri: WorldHdri | None = optional()  # None: a physical sky
 
 
 # --- geometry -------------------------------------------------------------------------------

@@ -31,6 +31,7 @@ import pyoidn
 
 from runtime.contract import LightmapData, NoLightmapData, SceneData, SkyData
 
+from .. import hdri_world
 from ..blender import run_blender_script
 from ..errors import BakeError
 from ..formats.exr import write_exr
@@ -43,6 +44,7 @@ log = logging.getLogger(__name__)
 NAME = "lightmap"
 DEPENDS: tuple[str, ...] = ("markers", "scene", "sky")
 READS_BLEND = True  # the lights and the world come from the .blend
+input_files = hdri_world.step_input_files  # an HDRI world's image is hashed into the key
 MAP = LightmapData.FILE
 
 
@@ -85,10 +87,14 @@ def run(ctx: StepContext, options: Options) -> LightmapData | NoLightmapData:
         log.info("lightmap: the scene step laid out no lightmap atlas")
         return NoLightmapData(file=None, reason="the scene step laid out no lightmap atlas")
     size = int(atlas.size)
-    job = sky_step.base_job(ctx, "lightmap", options.sky, options.sea)
-    # The sky step has resolved the sky's strength already (measured when the world gives none).
-    job["sky_defaults"]["strength"] = ctx.deps["sky"].read(SkyData).sky_strength
-    with tempfile.TemporaryDirectory(prefix="seacabin-lightmap-") as tmp:
+    markers = ctx.deps["markers"].data
+    with (
+        hdri_world.world_job(markers) as hdri,
+        tempfile.TemporaryDirectory(prefix="seacabin-lightmap-") as tmp,
+    ):
+        job = sky_step.base_job(ctx, "lightmap", options.sky, options.sea, hdri)
+        # The sky step has resolved the sky's strength (measured when the world gives none).
+        job["sky_defaults"]["strength"] = ctx.deps["sky"].read(SkyData).sky_strength
         out = {"indirect": f"{tmp}/indirect.npy", "direct": f"{tmp}/direct.npy"}
         job.update(
             gltf=str(scene.path(scene_data.gltf)),

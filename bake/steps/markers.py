@@ -16,6 +16,7 @@ from pathlib import Path
 
 from runtime.contract import MarkersData
 
+from .. import hdri_world
 from ..blender import run_blender_script
 from ..pipeline import StepContext, as_record
 
@@ -34,4 +35,6 @@ PROFILES = {"preview": Options(), "final": Options()}
 
 def run(ctx: StepContext, options: Options) -> MarkersData:
     markers = run_blender_script("read_markers", {"blend": str(ctx.blend)}, Path(ctx.blend))
-    return as_record(MarkersData, markers, ctx.blend, "markers")
+    record = as_record(MarkersData, markers, ctx.blend, "markers")
+    hdri_world.check(markers)  # a bad world HDRI stops the bake before any Cycles work
+    return record

@@ -23,6 +23,7 @@ from pathlib import Path
 
 from runtime.contract import MarkersData, ProbePanorama, ProbesData
 
+from .. import hdri_world
 from ..blender import run_blender_script
 from ..errors import BakeError
 from ..formats.exr import write_exr
@@ -44,6 +45,7 @@ log = logging.getLogger(__name__)
 NAME = "probes"
 DEPENDS: tuple[str, ...] = ("markers",)
 READS_BLEND = True
+input_files = hdri_world.step_input_files  # an HDRI world's image is hashed into the key
 _SAFE = re.compile(r"[^A-Za-z0-9_.-]")
 
 
@@ -91,19 +93,20 @@ def run(ctx: StepContext, options: Options) -> ProbesData:
     if not out:
         log.info("probes: the scene has no probe markers")
         return summary
-    job = base_job(ctx, "probes", options.sky, options.sea)
-    job.update(
-        render=render_job(options),
-        probes=[
-            {
-                "name": e.name,
-                "position": gltf_to_blender(e.position),
-                "file": str(ctx.out_dir / e.file),
-            }
-            for e in out
-        ],
-    )
-    result = run_blender_script("render_environment", job, Path(ctx.blend))
+    with hdri_world.world_job(ctx.deps["markers"].data) as hdri:
+        job = base_job(ctx, "probes", options.sky, options.sea, hdri)
+        job.update(
+            render=render_job(options),
+            probes=[
+                {
+                    "name": e.name,
+                    "position": gltf_to_blender(e.position),
+                    "file": str(ctx.out_dir / e.file),
+                }
+                for e in out
+            ],
+        )
+        result = run_blender_script("render_environment", job, Path(ctx.blend))
     for e in out:
         if not (ctx.out_dir / e.file).is_file():
             raise BakeError(ctx.out_dir / e.file, "Cycles wrote no probe panorama")

@@ -11,6 +11,10 @@ rays only, so it differs from the IBL one only on the disc. Only the world, the 
 are rendered (no scene geometry), from the camera box centre (or 2 m above the sea at the
 origin when there is none).
 
+A world that is an Environment Texture (an equirectangular HDRI, bake/hdri_world.py) takes the
+physical sky's place: the IBL panorama sees the image with its sun disc removed, the display
+panorama the image as it is; `sky_disc_irradiance` then records the removed disc's irradiance.
+
 Sky settings (type, strength, altitude, densities) come from the .blend world's sky texture when
 it has a physical one, else from `SkyModel`; the sun's angles always come from the sun marker,
 so the sky matches the sun lamp. Pixels are linear scene-referred radiance, RGB float32.
@@ -34,6 +38,7 @@ import numpy as np
 
 from runtime.contract import SeaPlane, SkyData
 
+from .. import hdri_world
 from ..blender import run_blender_script
 from ..errors import BakeError
 from ..formats.exr import write_exr
@@ -47,6 +52,7 @@ DEPENDS: tuple[str, ...] = ("markers",)
 READS_BLEND = True
 IBL_FILE = SkyData.IBL
 DISPLAY_FILE = SkyData.DISPLAY
+input_files = hdri_world.step_input_files  # an HDRI world's image is hashed into the key
 MAPPING = "equirectangular, glTF axes: u = 0.5 + atan2(z, x)/2pi, v = acos(y)/pi (v = 0 on top)"
 
 
@@ -173,7 +179,10 @@ def render_job(options) -> dict:
     )
 
 
-def base_job(ctx: StepContext, mode: str, sky: SkyModel, sea: SeaSurface) -> dict:
+def base_job(
+    ctx: StepContext, mode: str, sky: SkyModel, sea: SeaSurface, hdri: dict | None = None
+) -> dict:
+    """`hdri`: bake/hdri_world.world_job's dict for an HDRI world, None for a physical sky."""
     markers = ctx.deps["markers"].data
     return {
         "mode": mode,
@@ -181,6 +190,7 @@ def base_job(ctx: StepContext, mode: str, sky: SkyModel, sea: SeaSurface) -> dic
         "sun": sun_job(markers, ctx.blend),
         "sky_defaults": asdict(sky),
         "sea": sea_job(markers, sea),
+        "hdri": hdri,
     }
 
 
@@ -205,15 +215,16 @@ def horizon_radiance(pano: np.ndarray) -> list[float]:
 def run(ctx: StepContext, options: Options) -> SkyData:
     check_options(options.width, options.samples, f"bake/steps/{NAME}.py")
     markers = ctx.deps["markers"].data
-    job = base_job(ctx, "sky", options.sky, options.sea)
-    position = viewpoint(markers, job["sea"]["level"] if job["sea"] else None)
     files = {"ibl": IBL_FILE, "display": DISPLAY_FILE if options.display else None}
-    job.update(
-        render=render_job(options),
-        position=gltf_to_blender(position),
-        files={k: str(ctx.out_dir / v) if v else None for k, v in files.items()},
-    )
-    result = run_blender_script("render_environment", job, Path(ctx.blend))
+    with hdri_world.world_job(markers) as hdri:
+        job = base_job(ctx, "sky", options.sky, options.sea, hdri)
+        position = viewpoint(markers, job["sea"]["level"] if job["sea"] else None)
+        job.update(
+            render=render_job(options),
+            position=gltf_to_blender(position),
+            files={k: str(ctx.out_dir / v) if v else None for k, v in files.items()},
+        )
+        result = run_blender_script("render_environment", job, Path(ctx.blend))
     ctx.progress(0.9)
     for rel in filter(None, files.values()):  # pixels only: Cycles stamps render time and date
         write_exr(ctx.out_dir / rel, read_panorama(ctx.out_dir / rel))
