@@ -43,6 +43,7 @@ LIGHTMAP_ATLAS = "tests/bake/test_lightmap_atlas.py"
 CUBE_FACE = "tests/runtime/test_cube_face.py"
 LAMP_CUBES = "tests/bake/test_lamp_cubes.py"
 FIXTURE_ROOM = "tests/e2e/test_fixture_room_fidelity.py"
+HDRI_WORLD = "tests/bake/test_hdri_world.py"
 
 
 @dataclass(frozen=True)
@@ -420,6 +421,34 @@ MUTANTS = (
         "        options.texels_per_unit = density\n",
         "        options.texels_per_unit = 0.0\n",
         (LIGHTMAP_ATLAS,),
+    ),
+    Mutant(
+        "hdri-disc-kept",
+        "bake/hdri_world.py",
+        '"ibl": str(path),',
+        '"ibl": str(Path(hdri["file"]).resolve()),',
+        (HDRI_WORLD,),
+    ),
+    Mutant(
+        "hdri-holes-keep-their-colour",
+        "bake/hdri_world.py",
+        "np.roll(pano, shift, axis=1) * keep, keep",
+        "np.roll(pano, shift, axis=1), keep",
+        (HDRI_WORLD,),
+    ),
+    Mutant(
+        "hdri-sun-direction-mirrored",
+        "bake/hdri_world.py",
+        "    d = np.asarray(toward_sun, np.float64)\n",
+        "    d = np.asarray(toward_sun, np.float64) * (1, 1, -1)\n",
+        (HDRI_WORLD,),
+    ),
+    Mutant(
+        "hdri-not-checked",
+        "bake/steps/markers.py",
+        "    hdri_world.check(markers)",
+        "    pass",
+        (HDRI_WORLD,),
     ),
 )
 
