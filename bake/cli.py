@@ -140,8 +140,16 @@ def fidelity_main(argv: list[str]) -> int:
     return fidelity.main(argv)
 
 
+def export_main(argv: list[str]) -> int:
+    """seacabin-bake export: the baked set as one .glb and an .hdr (bake/export_glb.py)."""
+    from . import export_glb
+
+    return export_glb.main(argv)
+
+
 # subcommands: seacabin-bake env ...
 TOOLS = {"env": env_main, "brdf-lut": brdf_lut_main, "fidelity": fidelity_main}
+TOOLS["export"] = export_main
 
 
 def _log_handler(console: Console) -> logging.Handler:
