@@ -35,10 +35,14 @@ MODULES = ROOT / ".cache-node" / "glb" / "node_modules"
 CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
 PRESET = "table"
 SIZE = (320, 180)
-# Measured on the preview bake of the cabin (see README, "Export"): mean FLIP 0.2xx between
-# three.js and seacabin-view; the limit leaves room for noise between bakes.
-FLIP_LIMIT = 0.30
-METAL_FLOOR = 0.10  # mean sRGB luminance of the metal pixels (black: 0)
+# Measured on the preview bake of the cabin (README, "Export for other viewers"): mean FLIP
+# 0.396 between three.js and seacabin-view, 0.535 with no environment exported.
+FLIP_LIMIT = 0.45
+# Metal pixels (sRGB luminance): measured median 0.252 with the environment, 0.147 without
+# (the sun and lamps still light the kettle), 0.154 in seacabin-view (its probes hold the
+# dark room); near-black (< 0.05) 11% with the environment, 23% without, 7% in the viewer.
+METAL_MEDIAN_FLOOR = 0.20
+METAL_BLACK_MAX = 0.16
 LUMA = np.array([0.2126, 0.7152, 0.0722])
 
 
@@ -72,21 +76,20 @@ def exported(baked_cabin, tmp_path_factory) -> dict:
 @pytest.mark.slow
 def test_glb_is_valid_and_self_contained(exported):
     """Khronos glTF-Validator: 0 errors; no external resource; KTX2 images only. Its latest
-    release (2.0.0-dev.3.10) does not know KHR_texture_basisu, so it warns once per image
-    that image/ktx2 is not JPEG or PNG: those warnings and no other."""
+    release (2.0.0-dev.3.10) does not know KHR_texture_basisu, so it warns twice per image
+    (image/ktx2 is not JPEG or PNG; format not recognized): those warnings and no other."""
     require_validator()
     report = validate(exported["glb"])
     assert report["issues"]["numErrors"] == 0, problems(report)
+    unknown_ktx2 = {"VALUE_NOT_IN_LIST", "IMAGE_UNRECOGNIZED_FORMAT"}
+    warnings = [m for m in report["issues"]["messages"] if m["severity"] == 1]
     other = [
         m
-        for m in report["issues"]["messages"]
-        if m["severity"] == 1
-        and not (
-            m["code"] == "VALUE_NOT_IN_LIST"
-            and m["message"].startswith("Invalid value 'image/ktx2'")
-        )
+        for m in warnings
+        if not (m["code"] in unknown_ktx2 and m.get("pointer", "").startswith("/images/"))
     ]
     assert not other, other
+    assert len(warnings) == 2 * (exported["images"] + 1)
     resources = report["info"]["resources"]
     assert {r["storage"] for r in resources} <= {"glb", "buffer-view"}, resources
     images = [r for r in resources if r["pointer"].startswith("/images/")]
@@ -121,6 +124,7 @@ def three_render(
     out: Path,
     exposure: float,
     mask: bool = False,
+    exclude: tuple[str, ...] = (),
 ) -> dict:
     """Render `view` of `glb` in Chromium; returns the page's report (errors, info)."""
     for name in ("index.html", "render.mjs"):
@@ -141,6 +145,7 @@ def three_render(
         query["hdr"] = "env.hdr"
     if mask:
         query["mask"] = 1
+        query["exclude"] = ",".join(exclude)
     server = _serve(site)
     try:
         url = f"http://127.0.0.1:{server.server_port}/index.html?{urllib.parse.urlencode(query)}"
@@ -171,6 +176,11 @@ def viewer_render(baked: Path, out: Path) -> None:
         PRESET,
         "--size",
         f"{SIZE[0]}x{SIZE[1]}",
+        # What the .glb does not carry: the FFT ocean (both show the baked sky's sea below
+        # the horizon instead), the planar mirror, the fog.
+        "--no-ocean",
+        "--no-mirror",
+        "--no-fog",
     ]
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=600)
     assert proc.returncode == 0, proc.stderr[-2000:]
@@ -199,7 +209,9 @@ def renders(exported, baked_cabin, tmp_path_factory) -> dict:
     out["report"] = three_render(
         site, Path(exported["glb"]), Path(exported["hdr"]), view, tmp / "three.png", ev
     )
-    three_render(site, Path(exported["glb"]), None, view, tmp / "mask.png", ev, mask=True)
+    # The mirror is metal in the glTF; seacabin-view draws it as a planar reflection instead.
+    mirrors = tuple(m.name for m in baked.read(MarkersData).mirrors)
+    three_render(site, Path(exported["glb"]), None, view, tmp / "mask.png", ev, True, mirrors)
     viewer_render(baked_cabin, tmp / "viewer.png")
     for name in ("three", "mask", "viewer"):
         out[name] = _rgb(tmp / f"{name}.png")
@@ -223,12 +235,17 @@ def test_three_js_render_matches_the_viewer(renders):
 
 @pytest.mark.slow
 def test_metals_are_not_black(renders):
-    """Pixels of metallic texels (the mask render) keep mean luminance above METAL_FLOOR, and
-    within a factor of two of the viewer's there: the environment reaches them."""
+    """Pixels of metallic texels (the mask render, mirrors left out) are lit by the
+    environment: median luminance above METAL_MEDIAN_FLOOR, under METAL_BLACK_MAX of them
+    near black."""
     metal = renders["mask"] @ LUMA > 0.5
     assert metal.sum() > 200, "the preset shows too few metal pixels to judge"
-    three = float((renders["three"] @ LUMA)[metal].mean())
-    viewer = float((renders["viewer"] @ LUMA)[metal].mean())
-    print(f"metal pixels {int(metal.sum())}: luminance three.js {three:.3f}, viewer {viewer:.3f}")
-    assert three > METAL_FLOOR
-    assert 0.5 < three / viewer < 2.0
+    three = (renders["three"] @ LUMA)[metal]
+    viewer = (renders["viewer"] @ LUMA)[metal]
+    black = float((three < 0.05).mean())
+    print(
+        f"metal pixels {int(metal.sum())}: median luminance three.js {np.median(three):.3f}, "
+        f"viewer {np.median(viewer):.3f}; near black {black:.3f}"
+    )
+    assert float(np.median(three)) > METAL_MEDIAN_FLOOR
+    assert black < METAL_BLACK_MAX

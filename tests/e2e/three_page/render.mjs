@@ -2,7 +2,8 @@
 // GLTFLoader + KTX2Loader (KHR_texture_basisu), the .hdr through RGBELoader and PMREM as
 // scene.environment, the sun and lamps from KHR_lights_punctual, the lightmap from the
 // materials' extras.lightmap (bake/export_glb.py). Query: ?glb=&hdr=&w=&h=&view=(JSON preset)
-// &exposure=EV&mask=1 (white where a material is metallic, black elsewhere, unlit).
+// &exposure=EV&mask=1 (white where a material is metallic, black elsewhere, unlit; the
+// meshes named in &exclude=a,b black too).
 import * as THREE from "three";
 import { GLTFLoader } from "three/addons/loaders/GLTFLoader.js";
 import { KTX2Loader } from "three/addons/loaders/KTX2Loader.js";
@@ -11,6 +12,7 @@ import { RGBELoader } from "three/addons/loaders/RGBELoader.js";
 const q = new URLSearchParams(location.search);
 const width = Number(q.get("w")), height = Number(q.get("h"));
 const view = JSON.parse(q.get("view"));
+const exclude = new Set((q.get("exclude") || "").split(",")); // meshes left out of the mask
 window.__errors = [];
 window.addEventListener("error", (e) => window.__errors.push(String(e.message)));
 
@@ -63,6 +65,9 @@ async function main() {
   scene.traverse((o) => {
     if (o.isMesh) {
       o.castShadow = o.receiveShadow = true;
+      // Open shells (a roof plane) cast from both faces; three.js' default for a one-sided
+      // material draws only its back faces into the shadow map.
+      o.material.shadowSide = THREE.DoubleSide;
       const ref = o.material.userData.lightmap;
       if (ref && !o.material.userData.lightmapBound) {
         o.material.userData.lightmapBound = true;
@@ -103,7 +108,7 @@ async function main() {
       if (!o.isMesh) return;
       const m = o.material;
       const mask = new THREE.MeshBasicMaterial({ color: 0x000000 });
-      if (m.metalnessMap) {
+      if (m.metalnessMap && !exclude.has(o.name)) {
         mask.color.setScalar(m.metalness);
         mask.map = m.metalnessMap;
         mask.onBeforeCompile = (s) => {
