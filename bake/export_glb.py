@@ -295,19 +295,13 @@ def export(baked: Path, glb: Path, hdr: Path | None = None, options: Options = O
     return summary
 
 
-def main(argv: list[str]) -> int:
-    import argparse
-
-    parser = argparse.ArgumentParser(
-        prog="seacabin-bake export",
-        description="Write a baked set as one .glb (KTX2 textures, the lightmap) and its sky "
-        "as an equirectangular .hdr beside it.",
-    )
-    parser.add_argument("baked", type=Path, help="a baked scene, e.g. baked/cabin")
+def add_arguments(parser) -> None:
+    """seacabin-bake export's arguments (bake/cli.py's command table)."""
+    parser.add_argument("baked", type=Path, metavar="BAKED_SCENE", help="e.g. baked/cabin")
     parser.add_argument("--glb", type=Path, required=True, help="output .glb")
     parser.add_argument("--hdr", type=Path, help="output environment (default: beside the .glb)")
-    args = parser.parse_args(argv)
-    if not logging.getLogger().handlers:
-        logging.basicConfig(level=logging.INFO, format="%(message)s")
+
+
+def run_command(args) -> int:
     export(args.baked, args.glb, args.hdr)
     return 0

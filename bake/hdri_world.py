@@ -174,3 +174,15 @@ def world_job(markers: dict) -> Iterator[dict | None]:
             "removed_irradiance": list(removal.irradiance),
             "cap_radius": removal.radius,
         }
+
+
+def as_file_refs(hdri: dict | None) -> tuple[dict | None, dict[str, Path]]:
+    """`hdri` for a CyclesJob (bake/cycles_jobs.py): its images as file references, and the
+    inputs they name, so an executor on another machine ships them along."""
+    from .cycles_jobs import file_ref
+
+    if hdri is None:
+        return None, {}
+    names = {"ibl": "hdri_ibl", "display": "hdri_display"}
+    refs = dict(hdri, **{key: file_ref(name) for key, name in names.items()})
+    return refs, {name: Path(hdri[key]) for key, name in names.items()}

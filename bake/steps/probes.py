@@ -24,7 +24,7 @@ from pathlib import Path
 from runtime.contract import MarkersData, ProbePanorama, ProbesData
 
 from .. import hdri_world
-from ..blender import run_blender_script
+from ..cycles_jobs import CyclesJob, file_ref
 from ..errors import BakeError
 from ..formats.exr import write_exr
 from ..ibl.cubemap import read_panorama
@@ -94,19 +94,31 @@ def run(ctx: StepContext, options: Options) -> ProbesData:
         log.info("probes: the scene has no probe markers")
         return summary
     with hdri_world.world_job(ctx.deps["markers"].data) as hdri:
-        job = base_job(ctx, "probes", options.sky, options.sea, hdri)
-        job.update(
-            render=render_job(options),
-            probes=[
-                {
-                    "name": e.name,
-                    "position": gltf_to_blender(e.position),
-                    "file": str(ctx.out_dir / e.file),
-                }
-                for e in out
-            ],
-        )
-        result = run_blender_script("render_environment", job, Path(ctx.blend))
+        world, world_files = hdri_world.as_file_refs(hdri)
+        job = base_job(ctx, "probes", options.sky, options.sea, world)
+        job.update(blend=file_ref("blend"), render=render_job(options))
+        positions = [gltf_to_blender(e.position) for e in out]
+        # The sea plane is centred under all the probes, so every probe's own job sees the same
+        # sea.
+        centre = [sum(p[i] for p in positions) / len(positions) for i in (0, 1)]
+        # One Blender run per probe: independent Cycles jobs an executor may run side by side.
+        jobs = [
+            CyclesJob(
+                "render_environment",
+                dict(
+                    job,
+                    sea_centre=centre,
+                    probes=[{"name": e.name, "position": position, "file": file_ref("panorama")}],
+                ),
+                inputs={"blend": Path(ctx.blend), **world_files},
+                outputs={"panorama": ctx.out_dir / e.file},
+                source=Path(ctx.blend),
+                label=f"probes {e.name}",
+            )
+            for e, position in zip(out, positions, strict=True)
+        ]
+        results = ctx.run_cycles(jobs, lambda f: ctx.progress(0.95 * f))
+    result = results[0]
     for e in out:
         if not (ctx.out_dir / e.file).is_file():
             raise BakeError(ctx.out_dir / e.file, "Cycles wrote no probe panorama")
