@@ -16,6 +16,7 @@ from __future__ import annotations
 import functools
 import http.server
 import json
+import math
 import os
 import shutil
 import subprocess
@@ -202,7 +203,9 @@ def renders(exported, baked_cabin, tmp_path_factory) -> dict:
     baked = BakedSet(baked_cabin)
     preset = next(c for c in baked.read(MarkersData).cameras if c.name == PRESET)
     view = {k: getattr(preset, k) for k in ("position", "forward", "up", "yfov", "near", "far")}
-    ev = Settings.exposure
+    # The .hdr and the lights are in the glTF's units (lux and candela: 683x the viewer's
+    # radiometric ones), so three.js sees the same picture at 683x less exposure.
+    ev = Settings.exposure - math.log2(exported["environment_scale"])
     site = tmp / "site"
     site.mkdir()
     out = {"view": view, "site": site, "exposure": ev}
