@@ -17,6 +17,7 @@ start at alpha 0 and a bake writes alpha 1 into the texels it covers.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -226,6 +227,12 @@ def _setup_cycles(scene, threads: int, ao_distance: float):
     cycles.seed = 0
     cycles.use_animated_seed = False
     cycles.use_denoising = False
+    # Blender's defaults, which the bakes used to take from the .blend: fixed here so that a
+    # .blend's own render settings do not change the maps. (In a bake the threshold does not
+    # act: AO next to a wall came out equally noisy at 0.002, 0.01 and 1.0.)
+    cycles.use_adaptive_sampling = True
+    cycles.adaptive_threshold = 0.01
+    cycles.adaptive_min_samples = 0
     scene.render.threads_mode = "FIXED"
     scene.render.threads = threads
     world, scene.world = scene.world, bpy.data.worlds.new("seacabin-bake-world")
@@ -233,9 +240,11 @@ def _setup_cycles(scene, threads: int, ao_distance: float):
     return world
 
 
-def bake_materials(scene, objects, job: dict) -> dict[str, dict[str, np.ndarray]]:
+def bake_materials(
+    scene, objects, job: dict, on_pass: Callable[[], None] = lambda: None
+) -> dict[str, dict[str, np.ndarray]]:
     """Bake every used material; return material name -> pass -> top-down (H, W, C) float32,
-    plus 'coverage' (H, W) bool."""
+    plus 'coverage' (H, W) bool. `on_pass` is called after each of the len(PASSES) bakes."""
     res = int(job["resolution"])
     world = _setup_cycles(scene, int(job.get("threads", 2)), float(job["ao_distance"]))
     warnings: dict[str, list[str]] = {}
@@ -276,6 +285,7 @@ def bake_materials(scene, objects, job: dict) -> dict[str, dict[str, np.ndarray]
             f"baked {name} for {len(maps)} materials at {res}², {scene.cycles.samples} samples: "
             f"{time.perf_counter() - t0:.1f} s"
         )
+        on_pass()
     for mat, warn in sorted(warnings.items()):
         for w in sorted(set(warn)):
             report(f"material '{mat}': {w}")

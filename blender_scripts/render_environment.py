@@ -23,7 +23,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).parent))
 
 import bpy  # noqa: E402
-from job import JobError, main, open_blend, report  # noqa: E402
+from job import CyclesPasses, JobError, main, open_blend, report  # noqa: E402
 from mathutils import Vector  # noqa: E402 - importable only once bpy is loaded
 from sun_disc import disc_irradiance  # noqa: E402
 
@@ -53,7 +53,18 @@ def blend_sky(scene) -> dict | None:
 
 
 def resolve_sky(scene, job: dict) -> dict:
-    """Job defaults, overridden by the .blend world's physical sky where it has one."""
+    """Job defaults, overridden by the .blend world's physical sky where it has one; an HDRI
+    world (job["hdri"], prepared by bake/hdri_world.py) replaces the sky altogether."""
+    if job.get("hdri"):
+        hdri = job["hdri"]
+        return {
+            "sky_type": "ENVIRONMENT_TEXTURE",
+            "source": f"blend world: {hdri['name']}",
+            "strength": hdri["strength"],
+            "hdri": hdri,
+            "disc_irradiance": hdri["removed_irradiance"],
+            "altitude": 0.0,
+        }
     settings = dict(job["sky_defaults"])
     from_blend = blend_sky(scene)
     settings.update(from_blend or {})
@@ -84,6 +95,16 @@ def _sky_node(nt, settings: dict, sun: dict, disc: bool):
     return sky
 
 
+def _hdri_node(nt, settings: dict, sun: dict, disc: bool):
+    """The world's HDRI: as photographed (disc=True, camera rays only) or with its sun disc
+    removed (bake/hdri_world.py), Blender's default equirectangular mapping."""
+    env = nt.nodes.new("ShaderNodeTexEnvironment")
+    path = settings["hdri"]["display" if disc else "ibl"]
+    env.image = bpy.data.images.load(path, check_existing=True)
+    env.interpolation, env.projection = "Linear", "EQUIRECTANGULAR"
+    return env
+
+
 def build_world(settings: dict, sun: dict, display: bool, map_resolution: int):
     """A world of the physical sky alone, its sun where the sun lamp is, without its disc.
 
@@ -105,7 +126,8 @@ def build_world(settings: dict, sun: dict, display: bool, map_resolution: int):
 
     def background(disc: bool):
         bg = nt.nodes.new("ShaderNodeBackground")
-        nt.links.new(_sky_node(nt, settings, sun, disc).outputs["Color"], bg.inputs["Color"])
+        make = _hdri_node if settings.get("hdri") else _sky_node
+        nt.links.new(make(nt, settings, sun, disc).outputs["Color"], bg.inputs["Color"])
         bg.inputs["Strength"].default_value = settings["strength"]
         return bg.outputs["Background"]
 
@@ -165,7 +187,16 @@ def configure_cycles(scene, r: dict) -> None:
     c = scene.cycles
     c.device = "CPU"
     c.samples = r["samples"]
-    c.use_adaptive_sampling = False  # exactly `samples` per pixel
+    # Adaptive sampling: a pixel stops taking samples once Cycles' estimate of its noise is
+    # below the threshold (0: exactly `samples` everywhere). Smooth sky and plain walls stop
+    # early; the threshold bounds what is left for the denoiser, `samples` the noisiest pixels.
+    threshold = float(r.get("adaptive_threshold", 0.0))
+    c.use_adaptive_sampling = threshold > 0.0
+    if threshold > 0.0:
+        # Cycles' automatic minimum (16 / threshold^0.3: 64 at 0.01) would cap the saving at
+        # samples / 64; the job's minimum lets smooth pixels stop sooner.
+        c.adaptive_threshold = threshold
+        c.adaptive_min_samples = int(r.get("adaptive_min_samples", 0))
     c.seed, c.use_animated_seed = r["seed"], False
     c.use_denoising = r["denoise"]
     if r["denoise"]:
@@ -227,10 +258,13 @@ def run_sky(job: dict) -> dict:
     add_sun_lamp(scene.collection, job["sun"])
     add_panorama_camera(scene).location = pos
     scene.world = build_world(settings, job["sun"], False, job["render"]["world_map"])
+    passes = CyclesPasses(2 if job["files"].get("display") else 1)
     render(scene, job["files"]["ibl"])
+    passes.finished()
     if job["files"].get("display"):
         scene.world = build_world(settings, job["sun"], True, job["render"]["world_map"])
         render(scene, job["files"]["display"])
+        passes.finished()
     return {"sky": settings}
 
 
@@ -245,15 +279,16 @@ def run_probes(job: dict) -> dict:
             # (light counted once); they still light every surface it sees.
             ob.visible_camera = False
     probes = job["probes"]
-    cx = sum(p["position"][0] for p in probes) / len(probes)
-    cy = sum(p["position"][1] for p in probes) / len(probes)
+    # The parent centres the sea under all the scene's probes: a job may render only some.
     if job["sea"] is not None:
-        add_sea(scene.collection, job["sea"], (cx, cy))
+        add_sea(scene.collection, job["sea"], tuple(job["sea_centre"]))
     camera = add_panorama_camera(scene)
+    passes = CyclesPasses(len(probes))
     for probe in probes:
         camera.location = probe["position"]
         render(scene, probe["file"])
-        report(f"probe {probe['name']}: {probe['file']}")
+        passes.finished()
+        report(f"probe {probe['name']}: {Path(probe['file']).name}")
     return {"sky": settings}
 
 

@@ -31,7 +31,8 @@ import pyoidn
 
 from runtime.contract import LightmapData, NoLightmapData, SceneData, SkyData
 
-from ..blender import run_blender_script
+from .. import hdri_world
+from ..cycles_jobs import CyclesJob, file_ref
 from ..errors import BakeError
 from ..formats.exr import write_exr
 from ..pipeline import StepContext
@@ -43,6 +44,7 @@ log = logging.getLogger(__name__)
 NAME = "lightmap"
 DEPENDS: tuple[str, ...] = ("markers", "scene", "sky")
 READS_BLEND = True  # the lights and the world come from the .blend
+input_files = hdri_world.step_input_files  # an HDRI world's image is hashed into the key
 MAP = LightmapData.FILE
 
 
@@ -85,24 +87,41 @@ def run(ctx: StepContext, options: Options) -> LightmapData | NoLightmapData:
         log.info("lightmap: the scene step laid out no lightmap atlas")
         return NoLightmapData(file=None, reason="the scene step laid out no lightmap atlas")
     size = int(atlas.size)
-    job = sky_step.base_job(ctx, "lightmap", options.sky, options.sea)
-    # The sky step has resolved the sky's strength already (measured when the world gives none).
-    job["sky_defaults"]["strength"] = ctx.deps["sky"].read(SkyData).sky_strength
-    with tempfile.TemporaryDirectory(prefix="seacabin-lightmap-") as tmp:
-        out = {"indirect": f"{tmp}/indirect.npy", "direct": f"{tmp}/direct.npy"}
+    markers = ctx.deps["markers"].data
+    passes = ("indirect", "direct")
+    with (
+        hdri_world.world_job(markers) as hdri,
+        tempfile.TemporaryDirectory(prefix="seacabin-lightmap-") as tmp,
+    ):
+        world, world_files = hdri_world.as_file_refs(hdri)
+        job = sky_step.base_job(ctx, "lightmap", options.sky, options.sea, world)
+        # The sky step has resolved the sky's strength (measured when the world gives none).
+        job["sky_defaults"]["strength"] = ctx.deps["sky"].read(SkyData).sky_strength
         job.update(
-            gltf=str(scene.path(scene_data.gltf)),
+            blend=file_ref("blend"),
+            gltf=file_ref("scene", scene_data.gltf),
             size=size,
             samples=options.samples,
             margin=options.margin,
             seed=options.seed,
             threads=options.threads,
             world_map=options.world_map,
-            out=out,
         )
-        result = run_blender_script("bake_lightmap", job, Path(ctx.blend))
-        ctx.progress(0.9)
-        indirect, direct = (np.load(out[k]).astype(np.float32) for k in ("indirect", "direct"))
+        # One Blender run per pass: independent Cycles jobs an executor may run side by side.
+        jobs = [
+            CyclesJob(
+                "bake_lightmap",
+                dict(job, out={name: file_ref(name)}),
+                inputs={"blend": Path(ctx.blend), "scene": scene.dir, **world_files},
+                outputs={name: Path(tmp) / f"{name}.npy"},
+                source=Path(ctx.blend),
+                label=f"lightmap {name}",
+            )
+            for name in passes
+        ]
+        results = ctx.run_cycles(jobs, lambda f: ctx.progress(0.9 * f))
+        result = results[0]
+        indirect, direct = (np.load(Path(tmp) / f"{k}.npy").astype(np.float32) for k in passes)
     light = indirect + direct
     if light.shape != (size, size, 3) or not np.isfinite(light).all():
         raise BakeError(ctx.blend, f"the lightmap bake gave {light.shape} or non-finite texels")
