@@ -93,8 +93,9 @@ def summary_lines(stats: Stats) -> list[str]:
     sw, sh = round(w * stats.render_scale), round(h * stats.render_scale)
     moving = "  (moving)" if stats.render_scale < 1.0 else ""
     lines.append(f"render scale {stats.render_scale:.2f}: {sw}x{sh}{moving}")
-    if stats.ocean_backend:
-        lines.append(stats.ocean_backend)
+    if stats.ocean_backend:  # two short lines: the panel is as wide as its widest line
+        path, _, why = stats.ocean_backend.partition(" (")
+        lines += [path, "  " + why.rstrip(")").replace("measured: ", "")]
     return lines
 
 

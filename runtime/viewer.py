@@ -82,7 +82,8 @@ class Viewer(mglw.WindowConfig):
         self.pending_shots: list[tuple[bool, int]] = []
         self.frame_index = 0
         self.motion = MotionScale(target_s=1.0 / max(self.moving_fps, 1e-3))
-        self.last_view: np.ndarray | None = None
+        self.last_view: np.ndarray | None = None  # None: the next frame is not "moving"
+        self.drawn_scale = 1.0
         ocean = self.renderer.ocean
         self.ocean_backend = ocean.backend_choice.describe() if ocean is not None else ""
 
@@ -94,6 +95,7 @@ class Viewer(mglw.WindowConfig):
 
     def _preset_camera(self, index: int) -> FlyCamera:
         self.panel.current_preset = index
+        self.last_view = None  # a jump to a preset is not motion: draw it at full size
         preset = self.scene.cameras[self.preset_names[index]]
         return FlyCamera.from_preset(preset, self.scene.camera_box)
 
@@ -103,13 +105,15 @@ class Viewer(mglw.WindowConfig):
         camera = self.fly.camera(w / max(h, 1))
         moving = self.last_view is not None and not np.array_equal(camera.view, self.last_view)
         self.last_view = camera.view
-        old_scale = self.motion.scale
         scale = self.motion.update(moving, time.perf_counter(), frame_time)
+        if self.pending_shots:
+            scale = 1.0  # a screenshot is always of the full-size frame
         # The HDR frame at the scaled size; the post pass fills the whole window from it.
         self.renderer.resize(scaled_size((w, h), scale))
         frame = self.renderer.frame(camera, time_s, self.settings)
         self.renderer.render(frame, self.wnd.fbo)
-        if scale != old_scale:
+        if scale != self.drawn_scale:
+            self.drawn_scale = scale
             self.ctx.finish()  # logged once drawn: the tests time the refinement by it
             log.info("render scale %.2f: %dx%d drawn", scale, *self.renderer.target.size)
         self._take_shots(with_panel=False)

@@ -40,7 +40,8 @@ def test_auto_keeps_the_faster_backend(module_ctx, scene, caplog, gpu_ms, cpu_ms
         assert line.startswith(f"ocean: {name} (") and f"compute {gpu_ms:.1f} ms" in line
         assert line in caplog.text
         stats = Stats(size=(1280, 720), ocean_backend=line)
-        assert line in summary_lines(stats)  # the panel's stats block shows it
+        shown = summary_lines(stats)  # the panel's stats block shows it, in two lines
+        assert shown[-2] == f"ocean: {name}" and f"compute {gpu_ms:.1f} ms" in shown[-1]
         ocean.update(0.5)  # the kept backend still works after the other was released
         assert ocean.sim.time == 0.5
     finally:

@@ -105,8 +105,16 @@ class Viewer:
         self.keys(key)
         self._wait(lambda: set(self.shots()) - before, f"a screenshot after {key}", 60.0)
         (new,) = set(self.shots()) - before
-        time.sleep(0.2)  # PIL writes the file in one go, but give the close a moment
-        return np.asarray(Image.open(new).convert("RGB"), np.int16)
+        # The file exists from the moment PIL opens it; on a loaded machine the encoding can
+        # take longer than a moment, so read until it decodes whole.
+        t0 = time.monotonic()
+        while True:
+            try:
+                return np.asarray(Image.open(new).convert("RGB"), np.int16)
+            except OSError:
+                if time.monotonic() - t0 > 30.0:
+                    raise
+                time.sleep(0.2)
 
 
 def _differs(a: np.ndarray, b: np.ndarray, fraction: float = 0.01) -> bool:
