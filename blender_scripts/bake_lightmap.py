@@ -15,7 +15,7 @@ radiance over albedo), the same unit as the probes' SH9 irradiance. Written as a
 3) .npy per pass, rows bottom first (Blender's pixel order).
 
 Job: {"blend", "gltf", "size", "samples", "margin", "seed", "threads", "sun", "sky_defaults",
-"sea", "world_map", "out": {"indirect", "direct"}}.
+"sea", "world_map", "paths" (bake/steps/sky.py LightPaths), "out": {"indirect", "direct"}}.
 """
 
 from __future__ import annotations
@@ -69,9 +69,12 @@ def _configure(scene, job: dict) -> None:
     c = scene.cycles
     c.device, c.samples, c.use_adaptive_sampling = "CPU", int(job["samples"]), False
     c.seed, c.use_animated_seed, c.use_denoising = int(job["seed"]), False, False
-    c.sample_clamp_direct = c.sample_clamp_indirect = 0.0
-    c.max_bounces, c.diffuse_bounces, c.glossy_bounces = 12, 4, 4
-    c.transmission_bounces, c.transparent_max_bounces = 12, 8
+    paths = job["paths"]  # the probes' and the fidelity reference's (bake/steps/sky.py)
+    c.sample_clamp_direct, c.sample_clamp_indirect = 0.0, float(paths["clamp_indirect"])
+    c.max_bounces, c.diffuse_bounces = paths["max_bounces"], paths["diffuse_bounces"]
+    c.glossy_bounces = paths["glossy_bounces"]
+    c.transmission_bounces = paths["transmission_bounces"]
+    c.transparent_max_bounces = paths["transparent_bounces"]
     if job.get("threads"):
         scene.render.threads_mode, scene.render.threads = "FIXED", int(job["threads"])
     bake = scene.render.bake

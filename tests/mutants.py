@@ -40,6 +40,7 @@ LIGHTMAP_SHADING = "tests/runtime/test_lightmap_shading.py"
 LIGHTMAP_LOADING = "tests/runtime/test_lightmap_loading.py"
 LIGHTMAP_ONCE = "tests/bake/test_lightmap_light_once.py"
 LIGHTMAP_ATLAS = "tests/bake/test_lightmap_atlas.py"
+LIGHTMAP_PATHS = "tests/bake/test_lightmap_light_paths.py"
 CUBE_FACE = "tests/runtime/test_cube_face.py"
 LAMP_CUBES = "tests/bake/test_lamp_cubes.py"
 FIXTURE_ROOM = "tests/e2e/test_fixture_room_fidelity.py"
@@ -413,6 +414,20 @@ MUTANTS = (
         "    light = indirect + direct\n",
         "    light = indirect\n",
         (LIGHTMAP_ONCE,),
+    ),
+    Mutant(
+        "lightmap-unclamped",
+        "bake/steps/lightmap.py",
+        "sky_step.LightPaths(clamp_indirect=10.0)",
+        "sky_step.LightPaths()",
+        (LIGHTMAP_PATHS,),
+    ),
+    Mutant(
+        "lightmap-paths-not-set",
+        "blender_scripts/bake_lightmap.py",
+        'c.sample_clamp_indirect = 0.0, float(paths["clamp_indirect"])',
+        "c.sample_clamp_indirect = 0.0, 0.0",
+        (LIGHTMAP_PATHS,),
     ),
     Mutant(
         "lightmap-density-ignored",

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import logging
 import tempfile
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -53,6 +53,11 @@ class Options:
     denoise: bool = True  # OpenImageDenoise, lightmap filter
     seed: int = 1
     world_map: int = 256  # importance-map size for the world (a smooth sky, no disc)
+    # The light paths of the probes and of the fidelity reference (Cycles' defaults, indirect
+    # clamped at 10): unclamped, a few paths per texel that find the sun or a lamp through the
+    # mirror, the chrome or the copper (caustics the runtime does not draw either) leave hot
+    # texels of up to 50x their neighbours that no denoiser removes at preview sample counts.
+    paths: sky_step.LightPaths = sky_step.LightPaths(clamp_indirect=10.0)
     sky: sky_step.SkyModel = sky_step.SkyModel()
     sea: sky_step.SeaSurface = sky_step.SeaSurface()
     threads: int = 0  # 0: Cycles picks
@@ -98,6 +103,7 @@ def run(ctx: StepContext, options: Options) -> LightmapData | NoLightmapData:
             seed=options.seed,
             threads=options.threads,
             world_map=options.world_map,
+            paths=asdict(options.paths),
             out=out,
         )
         result = run_blender_script("bake_lightmap", job, Path(ctx.blend))
