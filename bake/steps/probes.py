@@ -23,7 +23,8 @@ from pathlib import Path
 
 from runtime.contract import MarkersData, ProbePanorama, ProbesData
 
-from ..blender import run_blender_script
+from .. import hdri_world
+from ..cycles_jobs import CyclesJob, file_ref
 from ..errors import BakeError
 from ..formats.exr import write_exr
 from ..ibl.cubemap import read_panorama
@@ -44,6 +45,7 @@ log = logging.getLogger(__name__)
 NAME = "probes"
 DEPENDS: tuple[str, ...] = ("markers",)
 READS_BLEND = True
+input_files = hdri_world.step_input_files  # an HDRI world's image is hashed into the key
 _SAFE = re.compile(r"[^A-Za-z0-9_.-]")
 
 
@@ -61,6 +63,10 @@ class Options:
     sea: SeaSurface = SeaSurface()
     world_map: int = 256  # importance-map size for the world (a smooth sky, no disc)
     threads: int = 0  # 0: Cycles picks
+    # Cycles adaptive sampling (0: off): pixels whose noise estimate is under this stop early
+    # (sky through the windows, plain lit walls), the rest take `samples`; then the denoiser.
+    adaptive_threshold: float = 0.01
+    adaptive_min_samples: int = 16  # before a pixel may stop (0: Cycles' own, 64 at 0.01)
 
 
 PROFILES = {"preview": Options(width=256, samples=32), "final": Options()}
@@ -91,19 +97,32 @@ def run(ctx: StepContext, options: Options) -> ProbesData:
     if not out:
         log.info("probes: the scene has no probe markers")
         return summary
-    job = base_job(ctx, "probes", options.sky, options.sea)
-    job.update(
-        render=render_job(options),
-        probes=[
-            {
-                "name": e.name,
-                "position": gltf_to_blender(e.position),
-                "file": str(ctx.out_dir / e.file),
-            }
-            for e in out
-        ],
-    )
-    result = run_blender_script("render_environment", job, Path(ctx.blend))
+    with hdri_world.world_job(ctx.deps["markers"].data) as hdri:
+        world, world_files = hdri_world.as_file_refs(hdri)
+        job = base_job(ctx, "probes", options.sky, options.sea, world)
+        job.update(blend=file_ref("blend"), render=render_job(options))
+        positions = [gltf_to_blender(e.position) for e in out]
+        # The sea plane is centred under all the probes, so every probe's own job sees the same
+        # sea.
+        centre = [sum(p[i] for p in positions) / len(positions) for i in (0, 1)]
+        # One Blender run per probe: independent Cycles jobs an executor may run side by side.
+        jobs = [
+            CyclesJob(
+                "render_environment",
+                dict(
+                    job,
+                    sea_centre=centre,
+                    probes=[{"name": e.name, "position": position, "file": file_ref("panorama")}],
+                ),
+                inputs={"blend": Path(ctx.blend), **world_files},
+                outputs={"panorama": ctx.out_dir / e.file},
+                source=Path(ctx.blend),
+                label=f"probes {e.name}",
+            )
+            for e, position in zip(out, positions, strict=True)
+        ]
+        results = ctx.run_cycles(jobs, lambda f: ctx.progress(0.95 * f))
+    result = results[0]
     for e in out:
         if not (ctx.out_dir / e.file).is_file():
             raise BakeError(ctx.out_dir / e.file, "Cycles wrote no probe panorama")

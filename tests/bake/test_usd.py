@@ -24,7 +24,7 @@ import sys
 
 import numpy as np
 import pytest
-from pxr import Gf, Usd, UsdGeom, UsdShade
+from pxr import Gf, Usd, UsdGeom, UsdLux, UsdShade
 
 from bake.steps.usd import validate_usd
 from tests.bake.scenes import FIXTURES, ROOT, bake, build_blend
@@ -113,6 +113,12 @@ def test_materials_read_the_gltf_textures(baked):
 
 
 def test_validation_passes_and_can_fail(baked, tmp_path):
+    # The stage checked holds the scene's sun (UsdLux) and camera, so their validators run too.
+    stage = _stage(baked)
+    assert [p.GetTypeName() for p in stage.Traverse() if p.HasAPI(UsdLux.LightAPI)] == [
+        "DistantLight"
+    ]
+    assert any(p.IsA(UsdGeom.Camera) for p in stage.Traverse())
     assert validate_usd(baked.scene_dir / "scene.usda", warnings=True) == []
     shutil.copytree(baked.scene_dir / "textures", tmp_path / "textures")
     broken = tmp_path / "scene.usda"
@@ -130,7 +136,7 @@ def test_validation_passes_and_can_fail(baked, tmp_path):
 def test_blender_reads_back_the_cabins_lights_and_cameras(baked_cabin):
     cmd = [
         sys.executable,
-        str(FIXTURES / "usd_roundtrip.py"),
+        str(FIXTURES / "reimport_roundtrip.py"),
         str(ROOT / "assets_src" / "cabin.blend"),
     ]
     proc = subprocess.run(
@@ -138,7 +144,7 @@ def test_blender_reads_back_the_cabins_lights_and_cameras(baked_cabin):
     )
     assert proc.returncode == 0, proc.stderr[-2000:]
     both = json.loads(proc.stdout.strip().splitlines()[-1])
-    source, usd = both["source"], both["usd"]
+    source, usd = both["source"], both["imported"]
     assert source["lights"].keys() == usd["lights"].keys() and len(source["lights"]) == 3
     for name, want in source["lights"].items():
         got = usd["lights"][name]
