@@ -19,6 +19,7 @@ import json
 import math
 import os
 import shutil
+import struct
 import subprocess
 import sys
 import threading
@@ -95,7 +96,19 @@ def test_glb_is_valid_and_self_contained(exported):
     assert {r["storage"] for r in resources} <= {"glb", "buffer-view"}, resources
     images = [r for r in resources if r["pointer"].startswith("/images/")]
     assert len(images) == exported["images"] + 1  # the lightmap too
-    assert {r["mimeType"] for r in images} == {"image/ktx2"}
+    assert {r["storage"] for r in images} == {"buffer-view"}
+    gltf = read_glb_json(Path(exported["glb"]))
+    assert {im["mimeType"] for im in gltf["images"]} == {"image/ktx2"}
+    assert all("source" not in t for t in gltf["textures"])  # no PNG fallback anywhere
+
+
+def read_glb_json(path: Path) -> dict:
+    """The JSON chunk of a GLB (glTF 2.0, "GLB File Format Specification")."""
+    data = path.read_bytes()
+    magic, version, length = struct.unpack_from("<4sII", data)
+    chunk_length, chunk_type = struct.unpack_from("<I4s", data, 12)
+    assert (magic, version, length, chunk_type) == (b"glTF", 2, len(data), b"JSON")
+    return json.loads(data[20 : 20 + chunk_length])
 
 
 class _QuietHandler(http.server.SimpleHTTPRequestHandler):
