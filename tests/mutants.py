@@ -47,6 +47,7 @@ GLTF_LIGHTS = "tests/bake/test_gltf_lights.py"
 CYCLES_PROGRESS = "tests/blender_scripts/test_cycles_progress.py"
 BAKE_LOG = "tests/bake/test_bake_log.py"
 SYSTEM_CHECK = "tests/test_system_check.py"
+DASK = "tests/bake/test_dask_executor.py"
 
 
 @dataclass(frozen=True)
@@ -455,9 +456,9 @@ MUTANTS = (
     ),
     Mutant(
         "log-temporary-paths",
-        "bake/pipeline.py",
-        '    with _paths_in_log([(f"{tmp}/", ""), (str(tmp), module.NAME)]):\n',
-        "    with _paths_in_log([]):\n",
+        "bake/executors.py",
+        '        with _paths_in_log([(f"{task.out_dir}/", ""), (str(task.out_dir), task.name)]):\n',
+        "        with _paths_in_log([]):\n",
         (BAKE_LOG,),
     ),
     Mutant(
@@ -466,6 +467,37 @@ MUTANTS = (
         "        if printf '%s\\n' $unloadable | grep -qxF \"$name\"; then\n",
         "        if false; then\n",
         (SYSTEM_CHECK,),
+    ),
+    Mutant(
+        "dask-no-retry",
+        "bake/dask_executor.py",
+        "ATTEMPTS = 2  # a task is run at most twice",
+        "ATTEMPTS = 1",
+        (f"{DASK}::test_worker_killed_mid_render_is_retried",),
+    ),
+    Mutant(
+        "dask-results-unverified",
+        "bake/dask_executor.py",
+        "        if hashlib.sha256(data).hexdigest() != digest:",
+        "        if False:",
+        (f"{DASK}::test_damaged_results_are_caught_and_rerun",),
+    ),
+    Mutant(
+        "dask-worker-paths-in-errors",
+        "bake/dask_executor.py",
+        "        path = path.replace(private, own)\n"
+        "        problem = problem.replace(private, own)\n",
+        "        pass\n",
+        (f"{DASK}::test_bake_error_on_a_worker_is_the_local_one_line_error",),
+    ),
+    Mutant(
+        "dask-worker-own-options",
+        "bake/dask_executor.py",
+        "    _forward_logs(level)\n    worker = get_worker()\n",
+        "    _forward_logs(level)\n    worker = get_worker()\n    import importlib\n\n"
+        "    task = replace(task, options=importlib.import_module(task.module)"
+        '.PROFILES["preview"])\n',
+        (f"{DASK}::test_two_workers_bake_the_local_files",),
     ),
 )
 
