@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import heapq
 import json
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -21,7 +22,13 @@ from pathlib import Path
 from bake import pipeline
 from bake.pipeline import bake
 
-BLEND = Path(__file__).resolve().parent.parent / "assets_src" / "cabin.blend"
+# SEACABIN_BENCH_DASK_BLEND=other.blend times another scene (a quicker one on a busy machine).
+BLEND = Path(
+    os.environ.get(
+        "SEACABIN_BENCH_DASK_BLEND",
+        Path(__file__).resolve().parent.parent / "assets_src" / "cabin.blend",
+    )
+)
 TIMELINE = Path(__file__).resolve().parent / "dask_timeline.json"
 MACHINES = (1, 2, 4, 8, 16)
 
@@ -103,14 +110,15 @@ def run() -> list[dict]:
     with tempfile.TemporaryDirectory(prefix="seacabin-bench-dask-") as tmp:
         local_s, local_tl = _timed_bake(Path(tmp) / "local", None)
         cluster_s, cluster_tl = _timed_bake(Path(tmp) / "cluster", "local:2")
-        local_set = json.loads((Path(tmp) / "local" / "cabin" / "manifest.json").read_text())
-        cluster_set = json.loads((Path(tmp) / "cluster" / "cabin" / "manifest.json").read_text())
+        local_set = json.loads((Path(tmp) / "local" / BLEND.stem / "manifest.json").read_text())
+        cluster_set = json.loads((Path(tmp) / "cluster" / BLEND.stem / "manifest.json").read_text())
     assert local_set == cluster_set, "the cluster baked other files than the local bake"
     steps = _graph(local_tl)
     estimates = {n: makespan(steps, n) for n in MACHINES}
     TIMELINE.write_text(
         json.dumps(
             {
+                "scene": BLEND.name,
                 "local": {"seconds": local_s, "tasks": local_tl},
                 "local:2": {"seconds": cluster_s, "tasks": cluster_tl},
                 "estimate_seconds_on_n_machines": estimates,
@@ -120,9 +128,9 @@ def run() -> list[dict]:
         + "\n"
     )
     rows = [
-        {"name": "bake cabin preview, local", "value": local_s, "unit": "s"},
+        {"name": f"bake {BLEND.stem} preview, local", "value": local_s, "unit": "s"},
         {
-            "name": "bake cabin preview, Dask LocalCluster 2 workers (same cores)",
+            "name": f"bake {BLEND.stem} preview, Dask LocalCluster 2 workers (same cores)",
             "value": cluster_s,
             "unit": "s",
             "baseline": "local",

@@ -12,7 +12,8 @@ from __future__ import annotations
 import json
 import logging
 import shutil
-from dataclasses import replace
+import subprocess
+import sys
 from pathlib import Path
 
 import dask
@@ -21,24 +22,18 @@ from distributed import Client, LocalCluster
 
 from bake import cli, pipeline
 from bake.dask_executor import CYCLES_PREFIX, STEP_PREFIX
-from bake.steps import probes as probes_step
-from bake.steps import sky as sky_step
 
+from .dask_cli_bake import STEPS, small_renders
 from .dask_hooks import CorruptResultOnce, KillWorkerOnce
-from .scenes import bake, build_blend, snapshot
+from .scenes import ROOT, bake, build_blend, snapshot
 
 pytestmark = pytest.mark.slow
-STEPS = ("markers", "sky", "probes")
 
 
 @pytest.fixture(scope="module", autouse=True)
-def small_renders():
-    """The options travel from the client to the workers with each task, so patching the
-    profiles here reaches the cluster too."""
+def small_profiles():
     with pytest.MonkeyPatch.context() as mp:
-        for step in (sky_step, probes_step):
-            small = replace(step.PROFILES["preview"], width=64, samples=8)
-            mp.setitem(step.PROFILES, "preview", small)
+        small_renders(mp)
         yield
 
 
@@ -69,16 +64,20 @@ def manifest(scene_dir: Path) -> dict:
     return json.loads((scene_dir / "manifest.json").read_text())
 
 
-def test_two_workers_bake_the_local_files(probe_blend, local_bake, tmp_path, caplog):
+def test_two_workers_bake_the_local_files(probe_blend, local_bake, tmp_path):
     """--scheduler local:2 through the CLI: the same manifest (every sha256, every step's
-    key and data) and the same files; the dashboard address is printed."""
-    order = tuple(s for s in pipeline.step_names() if s in STEPS)
-    with pytest.MonkeyPatch.context() as mp, caplog.at_level(logging.INFO):
-        mp.setattr(pipeline, "step_names", lambda: order)
-        code = cli.main([str(probe_blend), "--out", str(tmp_path), "--scheduler", "local:2"])
-    assert code == 0
-    assert "dashboard http://" in caplog.text
-    assert "probes: 2 panoramas" in caplog.text  # a worker's log line, in the client's log
+    key and data) and the same files; the dashboard address and the workers' log lines are in
+    the bake's log, naming no worker's private folder."""
+    cmd = [sys.executable, "-m", "tests.bake.dask_cli_bake", str(probe_blend), str(tmp_path)]
+    proc = subprocess.run(
+        [*cmd, "--scheduler", "local:2"], cwd=ROOT, capture_output=True, text=True, timeout=1200
+    )
+    assert proc.returncode == 0, proc.stderr
+    log = proc.stderr
+    assert "dashboard http://" in log
+    assert "INFO probes: 2 panoramas" in log  # a worker's log line, in the client's log
+    assert "INFO probes: ran in " in log
+    assert "seacabin-step-" not in log and ".tmp-" not in log and ".snapshot-" not in log, log
     assert manifest(tmp_path / "probe") == manifest(local_bake)
     assert snapshot(tmp_path / "probe") == snapshot(local_bake)
 
