@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import logging
 import tempfile
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +31,7 @@ import pyoidn
 
 from runtime.contract import LightmapData, NoLightmapData, SceneData, SkyData
 
+from .. import hdri_world
 from ..cycles_jobs import CyclesJob, file_ref
 from ..errors import BakeError
 from ..formats.exr import write_exr
@@ -43,6 +44,7 @@ log = logging.getLogger(__name__)
 NAME = "lightmap"
 DEPENDS: tuple[str, ...] = ("markers", "scene", "sky")
 READS_BLEND = True  # the lights and the world come from the .blend
+input_files = hdri_world.step_input_files  # an HDRI world's image is hashed into the key
 MAP = LightmapData.FILE
 
 
@@ -53,6 +55,11 @@ class Options:
     denoise: bool = True  # OpenImageDenoise, lightmap filter
     seed: int = 1
     world_map: int = 256  # importance-map size for the world (a smooth sky, no disc)
+    # The light paths of the probes and of the fidelity reference (Cycles' defaults, indirect
+    # clamped at 10): unclamped, a few paths per texel that find the sun or a lamp through the
+    # mirror, the chrome or the copper (caustics the runtime does not draw either) leave hot
+    # texels of up to 50x their neighbours that no denoiser removes at preview sample counts.
+    paths: sky_step.LightPaths = sky_step.LightPaths(clamp_indirect=10.0)
     sky: sky_step.SkyModel = sky_step.SkyModel()
     sea: sky_step.SeaSurface = sky_step.SeaSurface()
     threads: int = 0  # 0: Cycles picks
@@ -85,27 +92,33 @@ def run(ctx: StepContext, options: Options) -> LightmapData | NoLightmapData:
         log.info("lightmap: the scene step laid out no lightmap atlas")
         return NoLightmapData(file=None, reason="the scene step laid out no lightmap atlas")
     size = int(atlas.size)
-    job = sky_step.base_job(ctx, "lightmap", options.sky, options.sea)
-    # The sky step has resolved the sky's strength already (measured when the world gives none).
-    job["sky_defaults"]["strength"] = ctx.deps["sky"].read(SkyData).sky_strength
-    job.update(
-        blend=file_ref("blend"),
-        gltf=file_ref("scene", scene_data.gltf),
-        size=size,
-        samples=options.samples,
-        margin=options.margin,
-        seed=options.seed,
-        threads=options.threads,
-        world_map=options.world_map,
-    )
+    markers = ctx.deps["markers"].data
     passes = ("indirect", "direct")
-    with tempfile.TemporaryDirectory(prefix="seacabin-lightmap-") as tmp:
+    with (
+        hdri_world.world_job(markers) as hdri,
+        tempfile.TemporaryDirectory(prefix="seacabin-lightmap-") as tmp,
+    ):
+        world, world_files = hdri_world.as_file_refs(hdri)
+        job = sky_step.base_job(ctx, "lightmap", options.sky, options.sea, world)
+        # The sky step has resolved the sky's strength (measured when the world gives none).
+        job["sky_defaults"]["strength"] = ctx.deps["sky"].read(SkyData).sky_strength
+        job.update(
+            blend=file_ref("blend"),
+            gltf=file_ref("scene", scene_data.gltf),
+            size=size,
+            samples=options.samples,
+            margin=options.margin,
+            seed=options.seed,
+            threads=options.threads,
+            world_map=options.world_map,
+            paths=asdict(options.paths),
+        )
         # One Blender run per pass: independent Cycles jobs an executor may run side by side.
         jobs = [
             CyclesJob(
                 "bake_lightmap",
                 dict(job, out={name: file_ref(name)}),
-                inputs={"blend": Path(ctx.blend), "scene": scene.dir},
+                inputs={"blend": Path(ctx.blend), "scene": scene.dir, **world_files},
                 outputs={name: Path(tmp) / f"{name}.npy"},
                 source=Path(ctx.blend),
                 label=f"lightmap {name}",
