@@ -28,6 +28,7 @@ from cabin_furniture import (  # noqa: E402
 )
 from cabin_geometry import RD, RH, RW, Geo, ensure_collection, finish, set_collection  # noqa: E402
 from cabin_materials import build_materials  # noqa: E402
+from marker_empty import marker_empty  # noqa: E402
 
 # Room and structure.
 WT = 0.14  # wall thickness: interior boards at the room face, cladding at the outside
@@ -289,14 +290,7 @@ def build_lights_and_markers(lamps: list) -> None:
     mk = ensure_collection("Markers")
 
     def empty(name, role, loc, scale, kind="CUBE", **props):
-        e = bpy.data.objects.new(name, None)
-        e.empty_display_type, e.empty_display_size = kind, 1.0
-        e.location, e.scale = loc, scale
-        e["seacabin_role"] = role
-        for k, v in props.items():
-            e[k] = v
-        mk.objects.link(e)
-        return e
+        return marker_empty(mk, name, role, loc, scale, kind, **props)
 
     empty(
         "Sea",

@@ -23,6 +23,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 import bpy  # noqa: E402
 import gallery_images  # noqa: E402
 from cabin_materials import Tree  # noqa: E402
+from marker_empty import marker_empty  # noqa: E402
 from mathutils import Vector  # noqa: E402
 
 # isort: split
@@ -246,13 +247,7 @@ def build_lights_and_markers() -> None:
     nt.links.new(sky.outputs["Color"], bg.inputs["Color"])
 
     def empty(name, role, loc, scale, kind="CUBE", **props):
-        e = link(bpy.data.objects.new(name, None))
-        e.empty_display_type, e.empty_display_size = kind, 1.0
-        e.location, e.scale = loc, scale
-        e["seacabin_role"] = role
-        for k, v in props.items():
-            e[k] = v
-        return e
+        return marker_empty(bpy.context.scene.collection, name, role, loc, scale, kind, **props)
 
     empty(
         "Sea",

@@ -15,6 +15,7 @@ import os
 import sys
 from pathlib import Path
 
+from . import debug_views
 from .bakeset import BakedSet, BakedSetError
 from .frame import SHADOW_MODES, Settings
 from .scene import UnknownPresetError
@@ -78,6 +79,14 @@ def parser() -> argparse.ArgumentParser:
         metavar="LAMBDA",
         help="horizontal displacement lambda (default: the baked value)",
     )
+    p.add_argument(
+        "--debug-view",
+        default=Settings.debug_view,
+        metavar="NAME",
+        help="a material channel or one light instead of the frame: "
+        + ", ".join(v.name for v in debug_views.views())
+        + ", lampN (lamp N alone, 1-based)",
+    )
     p.add_argument("-v", "--verbose", action="store_true")
     return p
 
@@ -93,6 +102,7 @@ def settings_from(args: argparse.Namespace) -> Settings:
         exposure=args.exposure,
         ocean_amplitude=args.ocean_amplitude,
         ocean_choppiness=args.ocean_choppiness,
+        debug_view=args.debug_view,
     )
 
 
@@ -136,7 +146,7 @@ def main(argv: list[str] | None = None) -> int:
     except BakedSetError as exc:
         print(f"seacabin-view: error: {exc}", file=sys.stderr)  # noqa: T201
         return 2
-    except UnknownPresetError as exc:
+    except (UnknownPresetError, debug_views.UnknownDebugViewError) as exc:
         print(f"seacabin-view: error: {exc}", file=sys.stderr)  # noqa: T201
         return 2
 

@@ -233,12 +233,20 @@ class OceanData:
 
 
 @dataclass(frozen=True)
-class NoOceanData:
+class NothingBaked:
+    """The one shape of a step's data when it had nothing to bake: {"file": null, "reason"}.
+    Each such step has its subclass (its STEP), listed in EMPTY_RECORD_OF_STEP."""
+
+    STEP: ClassVar[str]
+    file: None
+    reason: str
+
+
+@dataclass(frozen=True)
+class NoOceanData(NothingBaked):
     """The ocean step's data for a scene without a sea marker: no spectrum, no ocean drawn."""
 
     STEP: ClassVar[str] = "ocean"
-    file: None
-    reason: str
 
 
 # --- environment ----------------------------------------------------------------------------
@@ -343,12 +351,10 @@ class LightmapData:
 
 
 @dataclass(frozen=True)
-class NoLightmapData:
+class NoLightmapData(NothingBaked):
     """The lightmap step's data when the scene step laid out no atlas: probes light everything."""
 
     STEP: ClassVar[str] = "lightmap"
-    file: None
-    reason: str
 
 
 @dataclass(frozen=True)
@@ -384,7 +390,7 @@ RECORDS: tuple[type, ...] = (
     BrdfLutData,
 )
 RECORD_OF_STEP: dict[str, type] = {r.STEP: r for r in RECORDS}
-# A step that had nothing to bake records {"file": null, "reason": ...} instead of its data.
+# A step that had nothing to bake records a NothingBaked instead of its data.
 EMPTY_RECORD_OF_STEP: dict[str, type] = {
     NoOceanData.STEP: NoOceanData,
     NoLightmapData.STEP: NoLightmapData,

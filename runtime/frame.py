@@ -49,6 +49,7 @@ class Settings:
     sky: bool = True
     exposure: float = 0.0  # EV; scene-referred radiance is scaled by 2**exposure
     ambient: float = 0.03  # the small constant ambient used when IBL is off
+    debug_view: str = "full"  # a runtime.debug_views name: a material channel or one light
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,9 @@ from pathlib import Path
 import moderngl
 import numpy as np
 
+from .gl import upload_texture_2d
 from .gl_raw import gl_function
+from .record_codec import BakedSetError
 
 log = logging.getLogger(__name__)
 
@@ -232,9 +234,13 @@ def load_lut(ctx: moderngl.Context, path: Path | str) -> moderngl.Texture:
         raise KTX2Error(path, "not a one-level 2D texture")
     _check_finite(image, path)
     data = image.levels[0][0]
-    tex = ctx.texture(
-        (image.width, image.height), data.shape[2], data.tobytes(), dtype=_DTYPE[data.dtype.name]
-    )
-    tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
-    tex.repeat_x = tex.repeat_y = False
-    return tex
+
+    def finish(tex: moderngl.Texture) -> None:
+        tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
+        tex.repeat_x = tex.repeat_y = False
+
+    size, channels, dtype = (image.width, image.height), data.shape[2], _DTYPE[data.dtype.name]
+    try:
+        return upload_texture_2d(ctx, path, size, channels, data.tobytes(), finish, dtype=dtype)
+    except BakedSetError as exc:
+        raise KTX2Error(path, exc.problem) from None

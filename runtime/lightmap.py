@@ -16,6 +16,7 @@ import numpy as np
 
 from .bakeset import BakedSet, BakedSetError
 from .contract import LightmapData
+from .gl import upload_texture_2d
 from .image_files import read_exr
 
 log = logging.getLogger(__name__)
@@ -36,8 +37,11 @@ def load_lightmap(ctx: moderngl.Context, bakeset: BakedSet) -> moderngl.Texture 
         raise BakedSetError(path, "lightmap holds negative light")
     # Top image row is TEXCOORD_1 v = 0 and GL samples t = 0 at the first row: upload as is.
     data_bytes = np.ascontiguousarray(pixels, np.float32).tobytes()
-    tex = ctx.texture(size, 3, data_bytes, dtype="f4")
-    tex.filter = (moderngl.LINEAR, moderngl.LINEAR)  # no mips: the fill covers one level only
-    tex.repeat_x = tex.repeat_y = False
+
+    def finish(tex: moderngl.Texture) -> None:
+        tex.filter = (moderngl.LINEAR, moderngl.LINEAR)  # no mips: the fill covers one level
+        tex.repeat_x = tex.repeat_y = False
+
+    tex = upload_texture_2d(ctx, path, size, 3, data_bytes, finish, dtype="f4")
     log.debug("lightmap %s: %dx%d", data.file, *size)
     return tex

@@ -15,29 +15,19 @@ from dataclasses import dataclass, field
 import moderngl
 from imgui_bundle import imgui
 
+from . import debug_views
 from .contract import DEFAULT_WIND_SPEED, OceanData
 from .frame import SHADOW_MODES, Settings
+from .key_bindings import key_help
 
 log = logging.getLogger(__name__)
 
-# (keys, what they do): the help section and the viewer's docstring say the same.
-KEY_HELP: tuple[tuple[str, str], ...] = (
-    ("W A S D", "move"),
-    ("Q / E", "down / up"),
-    ("Shift", "move 4x faster"),
-    ("drag / M", "look (M: mouse look on/off)"),
-    ("1-9", "camera presets"),
-    ("I", "image-based lighting"),
-    ("O", "shadows off/PCF/PCSS"),
-    ("R", "mirror"),
-    ("C / X", "ocean / wireframe"),
-    ("F", "fog"),
-    ("+ / -", "exposure +-0.5 EV"),
-    ("F12 / P", "screenshot (Shift: +panel)"),
-    ("Tab", "panel on/off"),
-    ("H", "this help"),
-    ("Esc", "quit"),
-)
+# PassTimers.clock -> (what the timings are, the total's label). On a software rasterizer the
+# "GPU" is this machine's CPU and the times are wall-clock between glFinish calls.
+TIMING_LABELS = {
+    "query": ("per pass, GPU timer queries", "GPU total"),
+    "finish": ("per pass, CPU wall-clock (software rasterizer)", "CPU total"),
+}
 
 
 @dataclass(frozen=True)
@@ -71,6 +61,9 @@ class Stats:
 
     frame_ms: float = 0.0  # CPU time between frames, averaged
     gpu_ms: dict[str, float] = field(default_factory=dict)  # PassTimers.results()
+    # What gpu_ms measures: PassTimers.clock, "query" (GPU timer queries) or "finish" (the
+    # wall clock between glFinish calls, on a software rasterizer, where the CPU draws).
+    clock: str = "query"
     size: tuple[int, int] = (0, 0)
     camera: str = ""
 
@@ -81,12 +74,20 @@ class PanelActions:
 
     preset: int | None = None
     screenshot: bool = False
+    orbit: bool | None = None  # switch to the orbit (True) or the free (False) camera
 
 
 class Panel:
     """One ImGui context and renderer. Build it with `for_window` or `offscreen`."""
 
-    def __init__(self, renderer, settings: Settings, ocean: OceanControls, presets: list[str]):
+    def __init__(
+        self,
+        renderer,
+        settings: Settings,
+        ocean: OceanControls,
+        presets: list[str],
+        lamps: tuple[str, ...] = (),
+    ):
         self.renderer = renderer
         self.io = imgui.get_io()
         self.io.set_ini_filename("")  # no imgui.ini next to the user's files
@@ -94,15 +95,25 @@ class Panel:
         self.ocean = ocean
         self.presets = presets
         self.current_preset = 0
-        self.visible = True
+        self.visible = False  # Tab opens it: the frame first
         self.show_help = False
+        self.orbit = False  # the viewer's camera mode, shown and switched here
+        self.debug_views = debug_views.views(lamps)
+        self.help = key_help(presets)
 
     @classmethod
-    def for_window(cls, wnd, settings: Settings, ocean: OceanControls, presets: list[str]):
+    def for_window(
+        cls,
+        wnd,
+        settings: Settings,
+        ocean: OceanControls,
+        presets: list[str],
+        lamps: tuple[str, ...] = (),
+    ):
         from moderngl_window.integrations.imgui_bundle import ModernglWindowRenderer
 
         imgui.create_context()
-        return cls(ModernglWindowRenderer(wnd), settings, ocean, presets)
+        return cls(ModernglWindowRenderer(wnd), settings, ocean, presets, lamps)
 
     @classmethod
     def offscreen(
@@ -112,12 +123,14 @@ class Panel:
         settings: Settings,
         ocean: OceanControls,
         presets: list[str],
+        lamps: tuple[str, ...] = (),
     ) -> Panel:
         """A panel without a window (tests, recordings): draws into whatever fbo is bound."""
         from moderngl_window.integrations.imgui_bundle import ModernGLRenderer
 
         imgui.create_context()
-        return cls(ModernGLRenderer(ctx=ctx, display_size=size), settings, ocean, presets)
+        renderer = ModernGLRenderer(ctx=ctx, display_size=size)
+        return cls(renderer, settings, ocean, presets, lamps)
 
     def release(self) -> None:
         self.renderer.shutdown()
@@ -156,12 +169,19 @@ class Panel:
             if changed:
                 self.current_preset = index
                 actions.preset = index
+        changed, orbit = imgui.checkbox("orbit (V)", self.orbit)
+        if changed:
+            actions.orbit = orbit
+        self._debug_view_combo(s)
         imgui.separator_text("lighting")
         _, s.ibl = imgui.checkbox("IBL", s.ibl)
         imgui.same_line()
         _, s.fog = imgui.checkbox("fog", s.fog)
         imgui.same_line()
         _, s.sky = imgui.checkbox("sky", s.sky)
+        _, s.lamp_shadows = imgui.checkbox("lamp shadows", s.lamp_shadows)
+        imgui.same_line()
+        _, s.lightmap = imgui.checkbox("lightmap", s.lightmap)
         mode = SHADOW_MODES.index(s.shadows) if s.shadows in SHADOW_MODES else 0
         changed, mode = imgui.combo("shadows", mode, list(SHADOW_MODES))
         if changed:
@@ -184,6 +204,14 @@ class Panel:
         imgui.pop_item_width()
         imgui.end()
 
+    def _debug_view_combo(self, s: Settings) -> None:
+        names = [v.name for v in self.debug_views]
+        current = names.index(s.debug_view) if s.debug_view in names else 0
+        labels = [v.label for v in self.debug_views]
+        changed, index = imgui.combo("view (B)", current, labels)
+        if changed:
+            s.debug_view = names[index]
+
     def _ocean_controls(self, s: Settings) -> None:
         baked = self.ocean
         imgui.begin_disabled(not s.ocean)
@@ -202,22 +230,24 @@ class Panel:
         fps = 1000.0 / stats.frame_ms if stats.frame_ms > 0 else 0.0
         w, h = stats.size
         imgui.text(f"{w}x{h}  frame {stats.frame_ms:6.1f} ms  ({fps:5.1f} fps)")
+        title, total_label = TIMING_LABELS[stats.clock]
         if not stats.gpu_ms:
-            imgui.text_disabled("GPU timers: waiting for results")
+            imgui.text_disabled(f"{title}: waiting for results")
             return
+        imgui.text_disabled(title)
         total = 0.0
         for name, ms in stats.gpu_ms.items():
             total += ms
             indent = "  " * name.count("/")
             imgui.text(f"{indent}{name.rsplit('/', 1)[-1]:<12s}{ms:7.2f} ms")
-        imgui.text(f"{'GPU total':<12s}{total:7.2f} ms")
+        imgui.text(f"{total_label:<12s}{total:7.2f} ms")
 
     def _help_window(self) -> None:
         w, _ = self.io.display_size
         imgui.set_next_window_pos(imgui.ImVec2(w - 8, 8), imgui.Cond_.always, imgui.ImVec2(1, 0))
         imgui.set_next_window_bg_alpha(0.85)
         _, open_ = imgui.begin("keys", True, imgui.WindowFlags_.always_auto_resize)
-        for keys, what in KEY_HELP:
+        for keys, what in self.help:
             imgui.text(f"{keys:<10s}{what}")
         imgui.end()
         self.show_help = bool(open_)

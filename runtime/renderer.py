@@ -14,6 +14,7 @@ import moderngl
 import numpy as np
 
 from .contract import CameraPreset, OceanData
+from .debug_views import find, frame_settings
 from .frame import Camera, Frame, Settings
 from .gl_raw import GL_CLIP_DISTANCE0, GL_STENCIL_BUFFER_BIT, RawGL
 from .glsl import ProgramCache
@@ -113,4 +114,6 @@ class Renderer:
 
     def frame(self, camera: Camera, time: float, settings: Settings) -> Frame:
         w, h = self.target.size
+        view = find(settings.debug_view, self.pbr.lamp_names)  # unknown: UnknownDebugViewError
+        settings = frame_settings(settings, view)
         return Frame(camera=camera, time=time, settings=settings, width=w, height=h)

@@ -17,7 +17,7 @@ import numpy as np
 from .bakeset import BakedSet, BakedSetError
 from .contract import CameraPreset, MarkersData, SceneData, SunMarker
 from .environment import Lighting, load_lighting
-from .gl import is_software_rasterizer
+from .gl import is_software_rasterizer, upload_texture_2d
 from .gltf_model import GltfError, Material, Model, TextureRef, load_model
 from .image_files import read_rgba8
 from .lightmap import load_lightmap
@@ -51,12 +51,15 @@ def load_texture(ctx: moderngl.Context, ref: TextureRef) -> moderngl.Texture:
     samples t = 0 at the first row uploaded, so rows go up top row first, unflipped."""
     image = read_rgba8(ref.image)
     kwargs = {"internal_format": GL_SRGB8_ALPHA8} if ref.srgb else {}
-    tex = ctx.texture(image.size, 4, image.tobytes(), **kwargs)
-    tex.build_mipmaps()
-    tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
-    if not is_software_rasterizer(ctx):
-        tex.anisotropy = 8.0  # a software rasterizer pays for it many times over
-    return tex
+    software = is_software_rasterizer(ctx)
+
+    def finish(tex: moderngl.Texture) -> None:
+        tex.build_mipmaps()
+        tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+        if not software:
+            tex.anisotropy = 8.0  # a software rasterizer pays for it many times over
+
+    return upload_texture_2d(ctx, ref.image, image.size, 4, image.tobytes(), finish, **kwargs)
 
 
 class UnknownPresetError(ValueError):

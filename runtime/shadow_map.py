@@ -20,6 +20,7 @@ from scipy.stats import qmc
 from .bakeset import BakedSet
 from .contract import ShadowData
 from .frame import SHADOW_MODES, Settings
+from .gl import upload_texture_2d
 from .image_files import read_exr
 from .mathutil import gl_bytes
 
@@ -77,13 +78,18 @@ class ShadowMap:
     sun_angle: float  # angular diameter, radians
 
     @classmethod
-    def from_data(cls, ctx: moderngl.Context, data: ShadowData, depth: np.ndarray) -> ShadowMap:
+    def from_data(
+        cls, ctx: moderngl.Context, data: ShadowData, depth: np.ndarray, path: Path | str = ""
+    ) -> ShadowMap:
         h, w = depth.shape
-        texture = ctx.texture(
-            (w, h), 1, np.ascontiguousarray(depth, np.float32).tobytes(), dtype="f4"
-        )
-        texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
-        texture.repeat_x = texture.repeat_y = False
+
+        def finish(texture: moderngl.Texture) -> None:
+            texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            texture.repeat_x = texture.repeat_y = False
+
+        pixels = np.ascontiguousarray(depth, np.float32).tobytes()
+        where = path or data.map
+        texture = upload_texture_2d(ctx, where, (w, h), 1, pixels, finish, dtype="f4")
         matrix = _NDC_TO_TEXTURE @ np.asarray(data.view_proj, np.float64)
         b = data.bias
         return cls(
@@ -110,7 +116,7 @@ def load_shadow_map(ctx: moderngl.Context, bakeset: BakedSet) -> ShadowMap | Non
     data = bakeset.read(ShadowData)  # size: two integers, checked when the set was opened
     path = bakeset.path(data.map)
     depth = read_depth_exr(path, data.size)
-    return ShadowMap.from_data(ctx, data, depth)
+    return ShadowMap.from_data(ctx, data, depth, path)
 
 
 def _set(program: moderngl.Program, name: str, value) -> None:

@@ -1,10 +1,12 @@
-"""The interactive viewer window (moderngl-window, glfw): a free camera inside the camera box,
-the ImGui panel (runtime/panel.py) and per-pass GPU timings (runtime/gpu_timers.py).
+"""The interactive viewer window (moderngl-window, glfw): a free or orbit camera inside the
+camera box, the ImGui panel (runtime/panel.py, closed at start: Tab) and per-pass timings
+(runtime/gpu_timers.py).
 
-Keys (runtime.panel.KEY_HELP, also shown by H): WASD move, Q/E down/up, Shift faster, mouse
-drag (or M to toggle mouse look) looks around, 1-9 camera presets, I IBL, O shadows
-off/PCF/PCSS, R mirror, C ocean, X ocean wireframe, F fog, +/- exposure, F12 or P screenshot
-into screenshots/ (Shift: with the panel), Tab panel, H help, Esc quit.
+Keys (runtime/key_bindings.py, also shown by H): WASD move, Q/E down/up, Shift faster, mouse
+drag (or M to toggle mouse look) looks around, V free/orbit camera, 1-9 the scene's camera
+presets, one key per on/off setting (I IBL, K sky, L lamp shadows, N lightmap, R mirror,
+C ocean, X ocean wireframe, F fog), O shadows off/PCF/PCSS, B debug view, +/- exposure, F12 or
+P screenshot into screenshots/ (Shift: with the panel), Tab panel, H help, Esc quit.
 """
 
 from __future__ import annotations
@@ -23,8 +25,11 @@ from PIL import Image
 from .bakeset import BakedSet
 from .camera_path import FlyCamera
 from .contract import MarkersData, OceanData
+from .debug_views import views
 from .frame import SHADOW_MODES, Settings
 from .gpu_timers import PassTimers
+from .key_bindings import MAX_PRESET_KEYS, TOGGLES
+from .orbit_camera import OrbitCamera
 from .panel import OceanControls, Panel, PanelActions, Stats
 from .renderer import Renderer
 from .scene import Scene, unknown_preset
@@ -70,9 +75,14 @@ class Viewer(mglw.WindowConfig):
         has_ocean = self.bakeset.has_data(OceanData)
         ocean_data = self.bakeset.read(OceanData) if has_ocean else None
         baked_ocean = OceanControls.from_bake(ocean_data)  # shown; sliders edit self.settings
-        self.panel = Panel.for_window(self.wnd, self.settings, baked_ocean, self.preset_names)
+        lamps = self.renderer.pbr.lamp_names
+        self.debug_views = [v.name for v in views(lamps)]
+        self.panel = Panel.for_window(
+            self.wnd, self.settings, baked_ocean, self.preset_names, lamps
+        )
         start = self.preset_names.index(self.start_camera) if self.start_camera else 0
         self.fly = self._preset_camera(start) if self.preset_names else self._default_camera()
+        self.orbit: OrbitCamera | None = None  # the orbit camera while in orbit mode
         self.looking = False
         self.frame_times: deque[float] = deque(maxlen=30)
         # Requested shots: (with the panel?, first frame it may be taken). A shot with the
@@ -91,16 +101,37 @@ class Viewer(mglw.WindowConfig):
         preset = self.scene.cameras[self.preset_names[index]]
         return FlyCamera.from_preset(preset, self.scene.camera_box)
 
+    @property
+    def rig(self) -> FlyCamera | OrbitCamera:
+        """The camera the keys and the mouse drive now."""
+        return self.orbit or self.fly
+
+    def set_orbit(self, on: bool) -> None:
+        if on and self.orbit is None:
+            lo, hi = self.scene.bounds
+            self.orbit = OrbitCamera.around(self.fly, (np.asarray(lo) + np.asarray(hi)) / 2)
+        elif not on and self.orbit is not None:
+            self.fly, self.orbit = self.orbit.free(), None
+        self.panel.orbit = self.orbit is not None
+        log.info("camera: %s", "orbit" if self.orbit else "free")
+
+    def _jump_to_preset(self, index: int) -> None:
+        orbiting = self.orbit is not None
+        self.fly, self.orbit = self._preset_camera(index), None
+        if orbiting:
+            self.set_orbit(True)
+
     def on_render(self, time_s: float, frame_time: float) -> None:
         self._move(frame_time)
         w, h = self.wnd.buffer_size
         self.renderer.resize((w, h))
-        frame = self.renderer.frame(self.fly.camera(w / max(h, 1)), time_s, self.settings)
+        frame = self.renderer.frame(self.rig.camera(w / max(h, 1)), time_s, self.settings)
         self.renderer.render(frame, self.wnd.fbo)
         self._take_shots(with_panel=False)
         stats = Stats(
             frame_ms=1000.0 * sum(self.frame_times) / max(len(self.frame_times), 1),
             gpu_ms=self.timers.results(),
+            clock=self.timers.clock,
             size=(w, h),
             camera=self.preset_names[self.panel.current_preset] if self.preset_names else "",
         )
@@ -125,11 +156,13 @@ class Viewer(mglw.WindowConfig):
         right = self.wnd.is_key_pressed(keys.D) - self.wnd.is_key_pressed(keys.A)
         up = self.wnd.is_key_pressed(keys.E) - self.wnd.is_key_pressed(keys.Q)
         if fwd or right or up:
-            self.fly.move(fwd * speed, right * speed, up * speed)
+            self.rig.move(fwd * speed, right * speed, up * speed)
 
     def _apply(self, actions: PanelActions) -> None:
         if actions.preset is not None:
-            self.fly = self._preset_camera(actions.preset)
+            self._jump_to_preset(actions.preset)
+        if actions.orbit is not None:
+            self.set_orbit(actions.orbit)
         if actions.screenshot:
             self.request_shot(with_panel=False)
 
@@ -157,12 +190,12 @@ class Viewer(mglw.WindowConfig):
     def on_mouse_position_event(self, x: int, y: int, dx: int, dy: int) -> None:
         self.panel.mouse_position_event(x, y, dx, dy)
         if self.looking:
-            self.fly.look(dx * MOUSE, -dy * MOUSE)
+            self.rig.look(dx * MOUSE, -dy * MOUSE)
 
     def on_mouse_drag_event(self, x: int, y: int, dx: int, dy: int) -> None:
         self.panel.mouse_drag_event(x, y, dx, dy)
         if not self.panel.wants_mouse:
-            self.fly.look(dx * MOUSE, -dy * MOUSE)
+            self.rig.look(dx * MOUSE, -dy * MOUSE)
 
     def on_mouse_press_event(self, x: int, y: int, button: int) -> None:
         self.panel.mouse_press_event(x, y, button)
@@ -182,9 +215,8 @@ class Viewer(mglw.WindowConfig):
         if action != keys.ACTION_PRESS or self.panel.wants_keyboard:
             return
         s = self.settings
-        toggles = {keys.I: "ibl", keys.R: "mirror", keys.C: "ocean", keys.F: "fog"}
-        toggles[keys.X] = "ocean_wireframe"
-        digits = [getattr(keys, f"NUMBER_{i}") for i in range(1, 10)]
+        toggles = {getattr(keys, key): setting for key, setting, _ in TOGGLES}
+        digits = [getattr(keys, f"NUMBER_{i}") for i in range(1, MAX_PRESET_KEYS + 1)]
         if key == keys.ESCAPE:
             self.wnd.close()
         elif key in toggles:
@@ -205,11 +237,18 @@ class Viewer(mglw.WindowConfig):
             self.panel.visible = not self.panel.visible
         elif key == keys.H:
             self.panel.show_help = not self.panel.show_help
+        elif key == keys.V:
+            self.set_orbit(self.orbit is None)
+        elif key == keys.B:
+            step = -1 if modifiers.shift else 1
+            index = self.debug_views.index(s.debug_view) if s.debug_view in self.debug_views else 0
+            s.debug_view = self.debug_views[(index + step) % len(self.debug_views)]
+            log.info("debug_view: %s", s.debug_view)
         elif key == keys.M:
             self.looking = not self.looking
             self.wnd.mouse_exclusivity = self.looking
         elif key in digits and digits.index(key) < len(self.preset_names):
-            self.fly = self._preset_camera(digits.index(key))
+            self._jump_to_preset(digits.index(key))
             log.info("camera: %s", self.preset_names[digits.index(key)])
 
 

@@ -70,9 +70,13 @@ def test_blend(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="session")
 def baked_test_scene(test_blend, tmp_path_factory) -> Path:
-    """The test scene baked with the preview profile; returns baked/<scene>/."""
+    """The test scene baked with the preview profile; returns baked/<scene>/.
+
+    SEACABIN_TEST_SCENE=DIR/test reuses a baked set instead (quick local iterations)."""
     from bake.pipeline import bake
 
+    if os.environ.get("SEACABIN_TEST_SCENE"):
+        return Path(os.environ["SEACABIN_TEST_SCENE"])
     root = tmp_path_factory.mktemp("baked")
     bake(test_blend, root, profile="preview")
     return root / "test"

@@ -5,6 +5,7 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
+from ..debug_views import ALL_LAMPS, DebugView, find
 from ..environment import MAX_PROBES, Lighting
 from ..frame import Frame
 from ..gl_raw import RawGL
@@ -55,7 +56,9 @@ class PbrPass:
             )
             for p in scene.primitives
         ]
-        self._set_lights()
+        self.lamp_names = tuple(lamp.name for lamp in scene.lamps)
+        self.view: DebugView = find("full")
+        self._set_lights(self.view)
         self.shadow = load_shadow_map(ctx, scene.bakeset)  # None: no shadow step, shadows off
         self.lamp_shadows = load_lamp_shadows(ctx, scene.bakeset, scene.lamps)
         self.lighting: Lighting | None = scene.lighting  # None: no ibl step, constant ambient
@@ -93,7 +96,8 @@ class PbrPass:
         probes[0].specular.use(IBL_UNITS["u_probe_specular0"])
         probes[1].specular.use(IBL_UNITS["u_probe_specular1"])
 
-    def _set_lights(self) -> None:
+    def _set_lights(self, view: DebugView) -> None:
+        """The lights' uniforms; a light the debug view leaves out gets zero intensity."""
         lamps = self.scene.lamps
         pos = np.zeros((MAX_LAMPS, 3))
         intensity = np.zeros((MAX_LAMPS, 3))
@@ -101,7 +105,8 @@ class PbrPass:
         cone = np.zeros((MAX_LAMPS, 2))
         for i, lamp in enumerate(lamps):
             pos[i] = lamp.position
-            intensity[i] = np.asarray(lamp.color) * lamp.intensity
+            lit = view.lamp is not None and view.lamp in (i, ALL_LAMPS)
+            intensity[i] = np.asarray(lamp.color) * lamp.intensity * lit
             if lamp.type == "spot":
                 direction[i] = lamp.direction
                 cone[i] = np.cos(lamp.outer_cone), np.cos(lamp.inner_cone)
@@ -112,7 +117,7 @@ class PbrPass:
         p["u_lamp_dir"].write(direction.astype("f4").tobytes())
         p["u_lamp_cone"].write(cone.astype("f4").tobytes())
         p["u_sun_dir"] = tuple(self.scene.sun.direction)
-        p["u_sun_irradiance"] = tuple(self.scene.sun.irradiance)
+        p["u_sun_irradiance"] = tuple(self.scene.sun.irradiance * view.sun)
 
     def prepare(self, frame: Frame) -> None:
         pass
@@ -127,13 +132,15 @@ class PbrPass:
         """A reflected frame (frame.mirrored) flips the winding and leaves mirrors out: one
         bounce, no mirror in the mirror."""
         p = self.program
+        view = self._debug_view(frame.settings.debug_view)
         p["u_view_proj"].write(gl_bytes(frame.camera.view_proj))
         p["u_camera_pos"] = tuple(frame.camera.position)
         p["u_clip_plane"] = tuple(frame.clip_plane)
-        p["u_ambient"] = (frame.settings.ambient,) * 3
+        p["u_ambient"] = (frame.settings.ambient * view.indirect,) * 3
+        p["u_debug_channel"] = view.channel
         bind_sun_shadow(p, self.shadow, frame.settings)
         bind_lamp_shadows(p, self.lamp_shadows, frame.settings.lamp_shadows)
-        p["u_ibl"] = bool(frame.settings.ibl and self.lighting is not None)
+        p["u_ibl"] = bool(frame.settings.ibl and self.lighting is not None and view.indirect)
         if self.lighting is not None:
             self._bind_environment()
         lightmap = self.scene.lightmap if frame.settings.lightmap else None
@@ -149,7 +156,7 @@ class PbrPass:
             p["u_base_color"] = tuple(m.base_color)
             p["u_metallic"] = m.metallic
             p["u_roughness"] = m.roughness
-            p["u_emissive"] = tuple(m.emissive)
+            p["u_emissive"] = tuple(np.asarray(m.emissive) * view.emissive)
             p["u_normal_scale"] = m.normal_texture.scale if m.normal_texture else 1.0
             p["u_occlusion_strength"] = m.occlusion_texture.scale if m.occlusion_texture else 0.0
             p["u_has_tangents"] = m.normal_texture is not None
@@ -165,6 +172,12 @@ class PbrPass:
         self.ctx.depth_func = "<"
         self.ctx.disable(moderngl.CULL_FACE)
         self.ctx.front_face = "ccw"
+
+    def _debug_view(self, name: str) -> DebugView:
+        if name != self.view.name:
+            self.view = find(name, self.lamp_names)
+            self._set_lights(self.view)
+        return self.view
 
     def _depth_prepass(self, frame: Frame) -> None:
         """Depths of every primitive the shading pass draws, culled as it culls them."""

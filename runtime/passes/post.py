@@ -6,6 +6,7 @@ from collections.abc import Callable
 
 import moderngl
 
+from ..debug_views import output_mode
 from ..frame import Frame
 from ..glsl import ProgramCache
 
@@ -31,5 +32,6 @@ class PostPass:
         self.hdr().use(0)
         self.program["u_hdr"] = 0
         self.program["u_exposure"] = 2.0**frame.settings.exposure
+        self.program["u_output"] = output_mode(frame.settings.debug_view)
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
         self.vao.render(moderngl.TRIANGLES, vertices=3)

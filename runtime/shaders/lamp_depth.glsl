@@ -5,16 +5,7 @@
 // Surfaces closer than the lamp's radius lie inside its emitting sphere (a stem through a bulb,
 // a socket): they cannot hide the whole lamp, so they do not cast here.
 
-#ifdef VERTEX_SHADER
-layout(location = 0) in vec3 in_position;  // world space (runtime.gltf_model pre-transforms)
-uniform mat4 u_view_proj;
-out vec3 v_world;
-
-void main() {
-    v_world = in_position;
-    gl_Position = u_view_proj * vec4(in_position, 1.0);
-}
-#endif
+#include "world_position.glsl"
 
 #ifdef FRAGMENT_SHADER
 in vec3 v_world;

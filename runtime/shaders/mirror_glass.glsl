@@ -12,15 +12,7 @@
 //   Rs  = silver's reflectance (its variation with angle is < 1% over mu_t in [0.745, 1]).
 //   R   = F + (1-F)^2 Rs T^2 / (1 - F Rs T^2)   (geometric series of the internal bounces).
 // At normal incidence R ~ 0.94 in green; at grazing incidence F -> 1 and R -> 1.
-#ifdef VERTEX_SHADER
-layout(location = 0) in vec3 in_position;   // world space
-uniform mat4 u_view_proj;
-out vec3 v_world;
-void main() {
-    v_world = in_position;
-    gl_Position = u_view_proj * vec4(in_position, 1.0);
-}
-#endif
+#include "world_position.glsl"
 
 #ifdef FRAGMENT_SHADER
 in vec3 v_world;

@@ -4,6 +4,7 @@
 #include "shadow.glsl"
 #include "lamp_shadow.glsl"
 #include "ibl.glsl"
+#include "debug_channels.glsl"
 
 #ifdef VERTEX_SHADER
 layout(location = 0) in vec3 in_position;   // world space (the loader pre-transforms)
@@ -162,6 +163,11 @@ void main() {
 
     vec3 V = normalize(u_camera_pos - v_world);
     vec3 N = shading_normal(V);
+    if (u_debug_channel != 0) {
+        vec3 lm = u_has_lightmap ? texture(lightmap_tex, v_lightmap_uv).rgb : vec3(0.0);
+        out_color = vec4(debug_channel(base.rgb, N, roughness, metallic, ao, lm), 1.0);
+        return;
+    }
 
     vec3 Ng = normalize(v_normal);
     if (!gl_FrontFacing) Ng = -Ng;

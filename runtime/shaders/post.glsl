@@ -14,6 +14,9 @@ void main() {
 in vec2 v_uv;
 uniform sampler2D u_hdr;
 uniform float u_exposure;   // linear multiplier, 2^EV
+// runtime/debug_views.py: 0 the frame (exposure, tone mapping, sRGB), 1 a colour channel
+// (sRGB only), 2 a data channel (as it is: normals, roughness, metallic, AO)
+uniform int u_output;
 layout(location = 0) out vec4 out_color;
 
 // Khronos PBR Neutral tone mapper (Khronos 3D Commerce, 2024), reference implementation.
@@ -38,7 +41,9 @@ vec3 srgb_encode(vec3 c) {
 }
 
 void main() {
-    vec3 hdr = texture(u_hdr, v_uv).rgb * u_exposure;
-    out_color = vec4(srgb_encode(pbr_neutral(max(hdr, 0.0))), 1.0);
+    vec3 hdr = texture(u_hdr, v_uv).rgb;
+    if (u_output == 1) out_color = vec4(srgb_encode(hdr), 1.0);
+    else if (u_output == 2) out_color = vec4(clamp(hdr, 0.0, 1.0), 1.0);
+    else out_color = vec4(srgb_encode(pbr_neutral(max(hdr * u_exposure, 0.0))), 1.0);
 }
 #endif
