@@ -43,6 +43,10 @@ LIGHTMAP_ATLAS = "tests/bake/test_lightmap_atlas.py"
 CUBE_FACE = "tests/runtime/test_cube_face.py"
 LAMP_CUBES = "tests/bake/test_lamp_cubes.py"
 FIXTURE_ROOM = "tests/e2e/test_fixture_room_fidelity.py"
+DEBUG_VIEWS = "tests/runtime/test_debug_views.py"
+TEXTURE_UPLOAD = "tests/runtime/test_texture_upload.py"
+PANEL = "tests/runtime/test_panel.py"
+ORBIT = "tests/runtime/test_orbit_camera.py"
 
 
 @dataclass(frozen=True)
@@ -420,6 +424,111 @@ MUTANTS = (
         "        options.texels_per_unit = density\n",
         "        options.texels_per_unit = 0.0\n",
         (LIGHTMAP_ATLAS,),
+    ),
+    Mutant(
+        "debug-base-color-not-srgb",
+        "runtime/shaders/post.glsl",
+        "if (u_output == 1) out_color = vec4(srgb_encode(hdr), 1.0);",
+        "if (u_output == 1) out_color = vec4(clamp(hdr, 0.0, 1.0), 1.0);",
+        (f"{DEBUG_VIEWS}::test_base_color_view_shows_the_texels",),
+    ),
+    Mutant(
+        "debug-base-color-without-factor",
+        "runtime/shaders/debug_channels.glsl",
+        "if (u_debug_channel == 1) return base;",
+        "if (u_debug_channel == 1) return texture(base_color_tex, v_uv).rgb;",
+        (f"{DEBUG_VIEWS}::test_base_color_view_shows_the_texels",),
+    ),
+    Mutant(
+        "debug-normal-without-normal-map",
+        "runtime/shaders/debug_channels.glsl",
+        "if (u_debug_channel == 2) return N * 0.5 + 0.5;",
+        "if (u_debug_channel == 2) return normalize(v_normal) * 0.5 + 0.5;",
+        (f"{DEBUG_VIEWS}::test_data_views_show_the_material_inputs",),
+    ),
+    Mutant(
+        "debug-roughness-shows-metallic",
+        "runtime/shaders/debug_channels.glsl",
+        "if (u_debug_channel == 3) return vec3(roughness);",
+        "if (u_debug_channel == 3) return vec3(metallic);",
+        (f"{DEBUG_VIEWS}::test_data_views_show_the_material_inputs",),
+    ),
+    Mutant(
+        "debug-lightmap-where-none",
+        "runtime/shaders/pbr.glsl",
+        "vec3 lm = u_has_lightmap ? texture(lightmap_tex, v_lightmap_uv).rgb : vec3(0.0);",
+        "vec3 lm = texture(lightmap_tex, v_lightmap_uv).rgb;",
+        (f"{DEBUG_VIEWS}::test_lightmap_view_shows_the_lightmap",),
+    ),
+    Mutant(
+        "debug-lamp-off-by-one",
+        "runtime/passes/pbr.py",
+        "view.lamp in (i, ALL_LAMPS)",
+        "view.lamp in (i + 1, ALL_LAMPS)",
+        (f"{DEBUG_VIEWS}::test_each_light_alone_is_the_references_term",),
+    ),
+    Mutant(
+        "debug-sun-never-gated",
+        "runtime/passes/pbr.py",
+        'p["u_sun_irradiance"] = tuple(self.scene.sun.irradiance * view.sun)',
+        'p["u_sun_irradiance"] = tuple(self.scene.sun.irradiance)',
+        (f"{DEBUG_VIEWS}::test_lights_sum_to_the_frame_sphere_bake",),
+    ),
+    Mutant(
+        "debug-emission-in-every-view",
+        "runtime/passes/pbr.py",
+        'p["u_emissive"] = tuple(np.asarray(m.emissive) * view.emissive)',
+        'p["u_emissive"] = tuple(m.emissive)',
+        (f"{DEBUG_VIEWS}::test_lights_sum_to_the_frame_cabin",),
+    ),
+    Mutant(
+        "sun-unshadowed",
+        "runtime/shaders/pbr.glsl",
+        "float sun_visibility = sun_shadow(v_world, Ng, dot(Ng, Ls));",
+        "float sun_visibility = 1.0;",
+        (f"{DEBUG_VIEWS}::test_sun_alone_is_zero_in_the_shadow",),
+    ),
+    Mutant(
+        "upload-gl-error-unchecked",
+        "runtime/gl.py",
+        '    err = ctx.error\n    if err != "GL_NO_ERROR":\n        texture.release()',
+        '    err = "GL_NO_ERROR"\n    if err != "GL_NO_ERROR":\n        texture.release()',
+        (TEXTURE_UPLOAD,),
+    ),
+    Mutant(
+        "upload-size-unchecked",
+        "runtime/gl.py",
+        "    if max(size) > limit:",
+        "    if False:",
+        (f"{TEXTURE_UPLOAD}::test_an_image_above_gl_max_texture_size_is_refused",),
+    ),
+    Mutant(
+        "panel-open-at-start",
+        "runtime/panel.py",
+        "self.visible = False  # Tab opens it",
+        "self.visible = True  # Tab opens it",
+        (f"{PANEL}::test_panel_is_closed_at_start",),
+    ),
+    Mutant(
+        "sky-without-a-key",
+        "runtime/key_bindings.py",
+        '    ("K", "sky", "sky"),\n',
+        "",
+        (f"{PANEL}::test_help_lists_the_scenes_presets_and_a_key_for_every_toggle",),
+    ),
+    Mutant(
+        "software-timings-called-gpu",
+        "runtime/panel.py",
+        '"finish": ("per pass, CPU wall-clock (software rasterizer)", "CPU total"),',
+        '"finish": ("per pass, GPU timer queries", "GPU total"),',
+        (f"{PANEL}::test_timings_say_what_clock_measured_them",),
+    ),
+    Mutant(
+        "orbit-circles-the-wrong-way",
+        "runtime/orbit_camera.py",
+        "self.yaw -= right / radius",
+        "self.yaw += right / radius",
+        (ORBIT,),
     ),
 )
 

@@ -26,9 +26,10 @@ import pytest
 from PIL import Image
 
 from runtime.bakeset import BakedSet
+from runtime.camera_path import FlyCamera
 from runtime.contract import MarkersData
 from runtime.debug_views import UnknownDebugViewError, views
-from runtime.frame import Settings
+from runtime.frame import Camera, Settings
 from runtime.headless import OffscreenOutput, render_image
 from runtime.renderer import Renderer, camera_from_preset
 from runtime.scene import Scene
@@ -47,8 +48,7 @@ def _render(ctx, root, camera_name: str | None, view: str, size=SIZE):
     scene = Scene(ctx, BakedSet(root))
     renderer = Renderer(ctx, scene, size)
     output = OffscreenOutput(ctx, size)
-    name = camera_name or next(iter(scene.cameras))
-    camera = camera_from_preset(scene.camera_preset(name), size[0] / size[1])
+    camera = _camera(scene, camera_name, size[0] / size[1])
     ldr = render_image(renderer, output, camera, Settings(**SETTINGS, debug_view=view))
     hdr = np.frombuffer(renderer.target.color.read(), np.float16).reshape(size[1], size[0], 4)
     ctx.sentinel_fbo.use()  # a bound framebuffer must not be released (GL errs on the next)
@@ -56,6 +56,17 @@ def _render(ctx, root, camera_name: str | None, view: str, size=SIZE):
     output.fbo.release()
     output.texture.release()
     return hdr[::-1, :, :3].astype(np.float64), ldr, camera
+
+
+def _camera(scene: Scene, name: str | None, aspect: float) -> Camera:
+    """A preset (default: the first), or "pendant": a view of the first lamp's bulb and
+    shade from 1.2 m, which no cabin preset shows (its emission)."""
+    if name != "pendant":
+        preset = scene.camera_preset(name or next(iter(scene.cameras)))
+        return camera_from_preset(preset, aspect)
+    lamp = np.asarray(scene.lamps[0].position)
+    eye = lamp + np.array([0.8, -0.3, 0.8])
+    return FlyCamera.looking(eye, lamp - eye, 0.9).camera(aspect)
 
 
 def _srgb_bytes(linear: np.ndarray) -> np.ndarray:
@@ -190,6 +201,8 @@ def _light_sum(ctx, root, camera_name, tmp_path):
         hdr, ldr, _ = _render(ctx, root, camera_name, name)
         _save(tmp_path, name, ldr)
         total += hdr
+        if camera_name == "pendant" and name == "emissive":  # the bulb in view
+            assert hdr.max() > 1.0, "no emission in the view of the pendant's bulb"
     # float16 storage of each part and of the full frame: 2^-11 relative, summed over five.
     err = np.abs(total - full) / np.maximum(full, 1e-3)
     assert full.max() > 0.01, "the full frame is black"
@@ -206,7 +219,7 @@ def test_lights_sum_to_the_frame_sphere_bake(gl_ctx, baked_test_scene, tmp_path)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("camera_name", ["interior", "mirror"])
+@pytest.mark.parametrize("camera_name", ["interior", "mirror", "pendant"])
 def test_lights_sum_to_the_frame_cabin(gl_ctx, baked_cabin, camera_name, tmp_path):
     _light_sum(gl_ctx, baked_cabin, camera_name, tmp_path)
 
