@@ -36,6 +36,7 @@ import numpy as np
 from PIL import Image
 
 from runtime.bakeset import BakedSet, BakedSetError, sha256_file
+from runtime.contract import MarkersData
 from runtime.frame import Settings
 from runtime.gl import create_headless_context
 from runtime.headless import OffscreenOutput, render_image
@@ -96,10 +97,10 @@ def _read_exr(path: Path) -> np.ndarray:
 
 
 def _reference_job(bakeset: BakedSet, blend: Path, options: Options) -> dict:
-    markers = bakeset.step("markers")
-    sea = sea_job(markers, SeaSurface())
-    box = markers.get("camera_box")
-    centre = [(a + b) / 2 for a, b in zip(box["min"], box["max"], strict=True)] if box else [0] * 3
+    markers = bakeset.read(MarkersData)
+    sea = sea_job(markers.sea, SeaSurface())
+    box = markers.camera_box
+    centre = [(a + b) / 2 for a, b in zip(box.min, box.max, strict=True)] if box else [0] * 3
     w, h = options.size
     render = dict(
         asdict(options.paths),
@@ -113,18 +114,18 @@ def _reference_job(bakeset: BakedSet, blend: Path, options: Options) -> dict:
     )
     cameras = [
         {
-            "name": c["name"],
-            "position": gltf_to_blender(c["position"]),
-            "forward": gltf_to_blender(c["forward"]),
-            "up": gltf_to_blender(c["up"]),
-            "yfov": float(c["yfov"]),
-            "near": max(0.05, float(c.get("near", 0.1))),  # as runtime camera_from_preset
+            "name": c.name,
+            "position": gltf_to_blender(c.position),
+            "forward": gltf_to_blender(c.forward),
+            "up": gltf_to_blender(c.up),
+            "yfov": float(c.yfov),
+            "near": max(0.05, float(c.near)),  # as runtime camera_from_preset
         }
-        for c in markers.get("cameras", [])
+        for c in markers.cameras
     ]
     return {
         "blend": str(blend),
-        "sun": sun_job(markers, blend),
+        "sun": sun_job(markers.sun, blend),
         "sky_defaults": asdict(SkyModel()),
         "sea": sea,
         "sea_centre": gltf_to_blender(centre)[:2],

@@ -39,9 +39,7 @@ class OrbitCamera:
         forward = fly.forward
         ahead = float(np.dot(np.asarray(centre, np.float64) - fly.position, forward))
         distance = float(np.clip(ahead, 1.0, 10.0))
-        target = fly.position + distance * forward
-        if fly.box is not None:
-            target = np.clip(target, fly.box[0], fly.box[1])
+        target = fly.position + distance * forward  # the eye stays bounded, not the target
         orbit = cls(target, distance, fly.yaw, fly.pitch, fly.yfov, fly.box, fly.near, fly.far)
         orbit.clamp()
         return orbit

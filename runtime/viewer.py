@@ -181,7 +181,9 @@ class Viewer(mglw.WindowConfig):
         SCREENSHOT_DIR.mkdir(parents=True, exist_ok=True)
         for _ in due:
             path = screenshot_path()
-            image.save(path)
+            partial = path.with_name(f".{path.name}.partial")
+            image.save(partial, format="PNG")
+            partial.replace(path)  # the file appears whole: a watcher never reads half of it
             log.info("screenshot saved: %s", path)
 
     def on_resize(self, width: int, height: int) -> None:

@@ -1,6 +1,6 @@
 """Step `ocean`: the initial spectrum h0(k) of the FFT ocean, for a few cascades.
 
-Reads the sea marker (markers step data["sea"]); any field it lacks comes from Options. Writes
+Reads the sea marker (MarkersData.sea); any optional field it lacks comes from Options. Writes
 `ocean/h0.exr`: float32 RGBA, N wide and N * cascades high, cascade c in rows [cN, (c+1)N),
 texel (column i, row j) = bin k = 2 pi (fftfreq i, fftfreq j) N / patch (x, z) holding
 (Re h0(k), Im h0(k), Re h0(-k), Im h0(-k)) in metres (bake/ocean_spectrum.py). The returned data
@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from runtime.contract import NoOceanData, OceanCascade, OceanData
+from runtime.contract import MarkersData, NoOceanData, OceanCascade, OceanData, SeaMarker
 
 from .. import ocean_spectrum as spectrum
 from ..errors import BakeError
@@ -57,38 +57,10 @@ class Options:
 
 PROFILES = {"preview": Options(n=64), "final": Options(n=256)}
 
-_SEA_FIELDS = (
-    "level",
-    "extent",
-    "wind_speed",
-    "wind_direction",
-    "amplitude",
-    "choppiness",
-    "patch_size",
-)
 
-
-def _sea_params(ctx: StepContext, options: Options) -> Options:
-    markers = ctx.deps["markers"].data if "markers" in ctx.deps else {}
-    sea = markers.get("sea") or {}
-    where = ctx.blend
-    if not isinstance(sea, dict):
-        raise BakeError(where, f"sea marker must be an object, got {type(sea).__name__}")
-    given = {}
-    for key in _SEA_FIELDS:
-        if key not in sea or sea[key] is None:
-            continue
-        value = sea[key]
-        try:
-            if key == "wind_direction":
-                v = tuple(float(c) for c in value)
-                if len(v) != 2:
-                    raise ValueError
-                given[key] = v
-            else:
-                given[key] = float(value)
-        except (TypeError, ValueError):
-            raise BakeError(where, f"sea marker field '{key}' is not a number: {value!r}") from None
+def _sea_params(marker: SeaMarker, options: Options, where: Path) -> Options:
+    """Options with the sea marker's fields; those it leaves out keep the Options' values."""
+    given = {f: v for f, v in vars(marker).items() if v is not None}
     p = replace(options, **given)
     checks = {
         "extent": p.extent > 0,
@@ -112,12 +84,12 @@ def _write_exr(path: Path, image: np.ndarray) -> None:
 
 
 def run(ctx: StepContext, options: Options) -> OceanData | NoOceanData:
-    markers = ctx.deps["markers"].data if "markers" in ctx.deps else {}
-    if markers.get("sea") is None:
+    marker = ctx.deps["markers"].read(MarkersData).sea
+    if marker is None:
         # No sea marker, no sea: an ocean at a default level would flood whatever is there.
         log.info("ocean: the scene has no sea marker; no ocean")
         return NoOceanData(file=None, reason="no sea marker")
-    p = _sea_params(ctx, options)
+    p = _sea_params(marker, options, ctx.blend)
     if p.spectrum not in spectrum.SPECTRA:
         raise BakeError(f"bake/steps/{NAME}.py", f"unknown spectrum '{p.spectrum}'")
     sea = spectrum.SeaState(

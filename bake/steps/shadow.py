@@ -28,7 +28,7 @@ from pathlib import Path
 import moderngl
 import numpy as np
 
-from runtime.contract import Box, LampShadow, SceneData, ShadowBias, ShadowData
+from runtime.contract import Box, LampShadow, MarkersData, SceneData, ShadowBias, ShadowData
 from runtime.gl import check_gl_error, create_headless_context
 from runtime.glsl import ProgramCache
 from runtime.gltf_model import GltfError, Model, load_model
@@ -83,13 +83,13 @@ class LightFrustum:
 
 
 def receiver_box(
-    model_bounds: tuple[np.ndarray, np.ndarray], camera_box: dict | None, margin: float
+    model_bounds: tuple[np.ndarray, np.ndarray], camera_box: Box | None, margin: float
 ) -> tuple[np.ndarray, np.ndarray]:
     """Model bounds clipped to the camera box, grown by `margin` metres."""
     lo, hi = (np.asarray(b, np.float64) for b in model_bounds)
     if camera_box is not None:
-        lo = np.maximum(lo, np.asarray(camera_box["min"], np.float64))
-        hi = np.minimum(hi, np.asarray(camera_box["max"], np.float64))
+        lo = np.maximum(lo, np.asarray(camera_box.min, np.float64))
+        hi = np.minimum(hi, np.asarray(camera_box.max, np.float64))
     if np.any(lo > hi):
         raise ValueError("the camera box does not overlap the model")
     return lo - margin, hi + margin
@@ -123,7 +123,7 @@ def _light_basis(sun: np.ndarray, corners: np.ndarray) -> tuple[np.ndarray, np.n
 
 
 def fit_light_frustum(
-    model: Model, sun: np.ndarray, camera_box: dict | None, margin: float
+    model: Model, sun: np.ndarray, camera_box: Box | None, margin: float
 ) -> LightFrustum:
     """Orthographic light frustum along -sun around the receivers, near plane behind all casters."""
     sun = np.asarray(sun, np.float64)
@@ -204,20 +204,18 @@ def _vector(v) -> tuple[float, ...]:
 
 
 def run(ctx: StepContext, options: Options) -> ShadowData:
-    markers = ctx.deps["markers"].data
+    markers = ctx.deps["markers"].read(MarkersData)
     scene = ctx.deps["scene"]
     gltf = scene.path(scene.read(SceneData).gltf)
     try:
         model = load_model(gltf)
     except GltfError as exc:
         raise BakeError(gltf, exc.problem) from None
-    sun = markers.get("sun")
-    if not sun or not np.any(sun.get("direction", ())):
+    direction = markers.sun.direction
+    if not np.any(direction):
         raise BakeError(ctx.blend, "markers have no sun direction")
     try:
-        frustum = fit_light_frustum(
-            model, sun["direction"], markers.get("camera_box"), options.margin
-        )
+        frustum = fit_light_frustum(model, direction, markers.camera_box, options.margin)
     except ValueError as exc:
         raise BakeError(ctx.blend, str(exc)) from None
     ctx.progress(0.1)
@@ -244,7 +242,7 @@ def run(ctx: StepContext, options: Options) -> ShadowData:
         view_proj=_matrix(frustum.view_proj),
         eye=_vector(frustum.eye),
         sun_direction=_vector(frustum.view[2, :3]),
-        sun_angle=float(sun.get("angle", 0.0)),
+        sun_angle=float(markers.sun.angle),
         near=frustum.near,
         far=frustum.far,
         depth_range=frustum.far - frustum.near,

@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from runtime.contract import SeaPlane, SkyData
+from runtime.contract import Box, MarkersData, SeaMarker, SeaPlane, SkyData, SunMarker
 
 from ..blender import run_blender_script
 from ..errors import BakeError
@@ -131,13 +131,10 @@ def check_options(width: int, samples: int, where: str) -> None:
         raise BakeError(where, f"samples must be at least 1, got {samples}")
 
 
-def sun_job(markers: dict, where) -> dict:
+def sun_job(sun: SunMarker, where) -> dict:
     """The sun as the child needs it: sky-texture angles, disc size and lamp strength."""
-    sun = markers.get("sun")
-    if not isinstance(sun, dict) or "direction" not in sun:
-        raise BakeError(where, "markers hold no sun (a light of type SUN is required)")
     try:
-        elevation, rotation = sun_angles(sun["direction"])
+        elevation, rotation = sun_angles(sun.direction)
     except (TypeError, ValueError) as exc:
         raise BakeError(where, f"sun marker: {exc}") from None
     if elevation < 0:
@@ -145,18 +142,17 @@ def sun_job(markers: dict, where) -> dict:
     return {
         "elevation": elevation,
         "rotation": rotation,
-        "size": float(sun.get("angle") or 0.0),
-        "strength": float(sun.get("strength", 1.0)),
-        "color": [float(c) for c in sun.get("color", (1.0, 1.0, 1.0))][:3],
+        "size": float(sun.angle),
+        "strength": float(sun.strength),
+        "color": [float(c) for c in sun.color],
     }
 
 
-def sea_job(markers: dict, sea: SeaSurface) -> dict | None:
+def sea_job(marker: SeaMarker | None, sea: SeaSurface) -> dict | None:
     """The water plane for the child, or None: a scene without a sea marker has no sea."""
-    if markers.get("sea") is None:
+    if marker is None:
         return None
-    level = markers["sea"].get("level", sea.level)  # glTF Y = Blender Z
-    return dict(asdict(sea), level=float(level))
+    return dict(asdict(sea), level=float(marker.level))  # glTF Y = Blender Z
 
 
 def render_job(options) -> dict:
@@ -174,22 +170,21 @@ def render_job(options) -> dict:
 
 
 def base_job(ctx: StepContext, mode: str, sky: SkyModel, sea: SeaSurface) -> dict:
-    markers = ctx.deps["markers"].data
+    markers = ctx.deps["markers"].read(MarkersData)
     return {
         "mode": mode,
         "blend": str(ctx.blend),
-        "sun": sun_job(markers, ctx.blend),
+        "sun": sun_job(markers.sun, ctx.blend),
         "sky_defaults": asdict(sky),
-        "sea": sea_job(markers, sea),
+        "sea": sea_job(markers.sea, sea),
     }
 
 
-def viewpoint(markers: dict, sea_level: float | None) -> list[float]:
+def viewpoint(box: Box | None, sea_level: float | None) -> list[float]:
     """Where the sky is rendered from (glTF): the camera box centre, else 2 m above the sea
     (or above the floor at y = 0 when there is no sea)."""
-    box = markers.get("camera_box")
     if box:
-        centre = [(a + b) / 2 for a, b in zip(box["min"], box["max"], strict=True)]
+        centre = [(a + b) / 2 for a, b in zip(box.min, box.max, strict=True)]
         if sea_level is not None:
             centre[1] = max(centre[1], sea_level + 0.5)
         return centre
@@ -204,9 +199,9 @@ def horizon_radiance(pano: np.ndarray) -> list[float]:
 
 def run(ctx: StepContext, options: Options) -> SkyData:
     check_options(options.width, options.samples, f"bake/steps/{NAME}.py")
-    markers = ctx.deps["markers"].data
+    box = ctx.deps["markers"].read(MarkersData).camera_box
     job = base_job(ctx, "sky", options.sky, options.sea)
-    position = viewpoint(markers, job["sea"]["level"] if job["sea"] else None)
+    position = viewpoint(box, job["sea"]["level"] if job["sea"] else None)
     files = {"ibl": IBL_FILE, "display": DISPLAY_FILE if options.display else None}
     job.update(
         render=render_job(options),

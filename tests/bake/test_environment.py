@@ -115,9 +115,7 @@ def test_sun_angles_invert_the_sky_texture_convention():
 
 def test_bad_input_is_one_clear_error():
     with pytest.raises(BakeError, match="no length"):
-        sky_step.sun_job({"sun": {"direction": [0, 0, 0]}}, "x.blend")
-    with pytest.raises(BakeError, match="no sun"):
-        sky_step.sun_job({"sun": None}, "x.blend")
+        sky_step.sun_job(SunMarker("Sun", (0.0, 0.0, 0.0), (1.0, 1.0, 1.0), 1.0, 0.0), "x.blend")
     with pytest.raises(BakeError, match="width"):
         sky_step.check_options(255, 16, "bake/steps/sky.py")
 

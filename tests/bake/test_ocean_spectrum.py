@@ -26,7 +26,7 @@ from bake import ocean_spectrum as osp
 from bake.errors import BakeError
 from bake.pipeline import StepContext, StepResult
 from bake.steps import ocean as ocean_step
-from runtime.contract import encode
+from runtime.contract import MarkersData, SunMarker, encode
 from runtime.ocean import read_exr
 
 G = 9.81
@@ -141,9 +141,13 @@ def test_bake_h0_layout_bands_and_seed():
 
 
 def _markers(tmp_path, sea) -> StepContext:
-    markers = StepResult(
-        "markers", "key", tmp_path, {}, {"sea": sea} if sea is not None else {}, {}
-    )
+    """The markers step's data with this sea marker (its two required fields defaulted)."""
+    sun = SunMarker("Sun", (0.0, 1.0, 0.0), (1.0, 1.0, 1.0), 1.0, 0.0)
+    data = encode(MarkersData(sun, (), None, None, (), ()))
+    if sea is not None:
+        default = {"level": 0.0, "wind_direction": list(ocean_step.Options().wind_direction)}
+        data["sea"] = {**default, **sea}
+    markers = StepResult("markers", "key", tmp_path, {}, data, {})
     out = tmp_path / "out"
     out.mkdir()
     return StepContext(

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+from pathlib import Path
 
 import pytest
 
@@ -77,3 +78,65 @@ def test_every_one_of_several_errors_names_the_source(tmp_path, monkeypatch):
         cheap.cheap_bake(blend, tmp_path / "baked")
     assert str(info.value).splitlines() == [f"{blend}: no camera", f"{blend}: two suns"]
     assert info.value.path == blend
+
+
+def _source_folder_read_only(monkeypatch, folder) -> list:
+    """shutil.copyfile refuses every destination in `folder`, as a read-only folder does for a
+    user that does not own it (the tests run as root, whom chmod does not stop). Returns the
+    copies made of files in `folder` elsewhere."""
+    from bake import snapshot
+
+    real, copies = snapshot.shutil.copyfile, []
+
+    def copyfile(src, dst):
+        if Path(dst).parent == folder:
+            raise PermissionError(13, "Permission denied", str(dst))
+        if Path(src).parent == folder:
+            copies.append(Path(dst))
+        return real(src, dst)
+
+    monkeypatch.setattr(snapshot.shutil, "copyfile", copyfile)
+    return copies
+
+
+def test_a_read_only_source_folder_bakes_from_a_temporary_copy(tmp_path, monkeypatch, caplog):
+    blend = tmp_path / "src" / "cabin.blend"
+    blend.parent.mkdir()
+    blend.write_bytes(b"version A")
+    copies = _source_folder_read_only(monkeypatch, blend.parent)
+    seen = []
+    real_run = copy_blend.run
+
+    def run_while_saving(ctx, options):
+        seen.append(ctx.blend)
+        blend.write_bytes(b"version B")  # saved mid-bake: the copy still holds A
+        return real_run(ctx, options)
+
+    monkeypatch.setattr(copy_blend, "run", run_while_saving)
+    with caplog.at_level("WARNING"):
+        cheap.cheap_bake(blend, tmp_path / "baked")
+    assert _published(tmp_path / "baked") == b"version A"
+    (copy,) = copies
+    assert seen == [copy] and copy.parent != blend.parent and copy.name == "cabin.blend"
+    assert not copy.parent.exists(), "the temporary folder outlived the bake"
+    assert sorted(p.name for p in blend.parent.iterdir()) == ["cabin.blend"]
+    warnings = [r.getMessage() for r in caplog.records if r.levelname == "WARNING"]
+    assert warnings == [
+        f"{blend}: folder not writable; relative paths in the file will not resolve"
+    ]
+
+
+def test_an_error_in_the_temporary_copy_names_the_source(tmp_path, monkeypatch):
+    blend = tmp_path / "src" / "cabin.blend"
+    blend.parent.mkdir()
+    blend.write_bytes(b"x")
+    copies = _source_folder_read_only(monkeypatch, blend.parent)
+
+    def fail(ctx, options):
+        raise BakeError(ctx.blend, f"{ctx.blend}: no sun lamp")
+
+    monkeypatch.setattr(copy_blend, "run", fail)
+    with pytest.raises(BakeError) as info:
+        cheap.cheap_bake(blend, tmp_path / "baked")
+    assert info.value.path == blend and str(copies[0]) not in str(info.value)
+    assert not copies[0].parent.exists()

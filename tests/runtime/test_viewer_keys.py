@@ -1,10 +1,12 @@
-"""Each toggle key of the viewer window (I IBL, R mirror, C ocean, X ocean wireframe, F fog),
+"""Each toggle key of the viewer window (I IBL, K sky, L lamp shadows, N lightmap, R mirror,
+C ocean, X ocean wireframe, F fog; runtime/key_bindings.py),
 pressed in the real window under Xvfb (xdotool), flips its setting and changes the next frame:
 
 - the setting: the viewer logs "<setting>: <value>" when a key changes it; the value must be
   the opposite of the one before, and a second press must bring the first back;
-- the frame: the panel (in the Shift+F12 shot) draws each setting's checkbox, so the frame after
-  the key differs there; I and C also change the scene itself (constant ambient instead of IBL;
+- the frame: the panel (closed at start, opened with Tab; in the Shift+F12 shot) draws each
+  setting's checkbox, so the frame after the key differs there; I, K and C also change the
+  scene itself (constant ambient instead of IBL;
   the sea appears), and a second press gives the first picture back (the scene is static
   without its sea; tolerance 1/255).
 """
@@ -21,6 +23,9 @@ from .test_viewer_window import Viewer, _differs, display, two_preset_scene  # n
 # key, setting, initial value (the viewer starts with --no-ocean), changes the scene itself
 TOGGLES = [
     ("i", "ibl", True, True),
+    ("k", "sky", True, True),
+    ("l", "lamp_shadows", True, False),
+    ("n", "lightmap", True, False),
     ("r", "mirror", True, False),
     ("f", "fog", True, False),
     ("x", "ocean_wireframe", False, False),
@@ -46,6 +51,8 @@ def test_toggle_keys_flip_their_setting_and_the_frame(display, two_preset_scene,
     viewer = Viewer(display, two_preset_scene, tmp_path)
     try:
         base = viewer.shot("F12")
+        assert np.abs(viewer.shot("shift+F12") - base).max() <= 1, "the panel is open at start"
+        viewer.keys("Tab")
         base_panel = viewer.shot("shift+F12")
         for key, setting, initial, changes_scene in TOGGLES:
             _press(viewer, key, setting, not initial)

@@ -4,8 +4,10 @@ screenshot keys write PNGs into screenshots/, and the pictures change exactly wh
 Independent expectations: +1 EV doubles linear radiance, so after tone mapping every pixel is
 at least as bright and the mean is clearly brighter; -1 EV back gives the same picture (the
 test scene without its sea is static; tolerance 1/255 per channel); another camera preset,
-moving with W and shadows off each change the picture; the panel is drawn only into the
-Shift+F12 shot. Without an X server the window mode says so in one line."""
+moving with W and shadows off each change the picture, and so do B (a debug view; Shift+B
+back) and circling in orbit mode (V), which starts from the free camera's picture; the panel
+is closed until Tab and drawn only into the Shift+F12 shot. Without an X server the window
+mode says so in one line."""
 
 from __future__ import annotations
 
@@ -147,6 +149,22 @@ def test_viewer_keys_and_screenshots(display, two_preset_scene, tmp_path):
         assert _differs(viewer.shot(), base), "W did not move the camera"
         viewer.keys("1")
 
+        viewer.keys("b")  # debug view: base colour, unlit
+        assert _differs(viewer.shot(), base, 0.2), "B did not change the view"
+        viewer.keys("shift+b")  # back to the full frame
+        assert np.abs(viewer.shot() - base).max() <= 1
+
+        viewer.keys("v")  # orbit: starts at the free camera's eye, looking the same way
+        assert np.abs(viewer.shot() - base).max() <= 1
+        viewer.xdotool("keydown", "d")  # circles the target
+        time.sleep(1.5)  # held over a few frames of a loaded software rasterizer
+        viewer.xdotool("keyup", "d")
+        assert _differs(viewer.shot(), base), "D did not circle the orbit camera"
+        viewer.keys("v", "1")  # free again, back at preset 1
+        assert np.abs(viewer.shot() - base).max() <= 1
+
+        assert np.abs(viewer.shot("shift+F12") - base).max() <= 1, "panel open before Tab"
+        viewer.keys("Tab")
         with_panel = viewer.shot("shift+F12")
         clean = viewer.shot("F12")
         assert _differs(with_panel[:100, :150], clean[:100, :150], 0.3)
@@ -156,7 +174,7 @@ def test_viewer_keys_and_screenshots(display, two_preset_scene, tmp_path):
         assert _differs(with_help[:100, -100:], clean[:100, -100:], 0.3)
 
         names = [p.name for p in viewer.shots()]
-        assert len(names) == len(set(names)) == 15  # every shot above, none overwritten
+        assert len(names) == len(set(names)) == 21  # every shot above, none overwritten
         viewer.keys("Escape")
         assert viewer.proc.wait(timeout=30) == 0
     finally:
