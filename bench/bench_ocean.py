@@ -62,7 +62,7 @@ def bench_update(ctx, programs: ProgramCache, n: int) -> dict:
 def bench_draw(ctx, programs: ProgramCache, size=(1280, 720), n: int = 256) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         scene = synthetic_scene(ctx, Path(tmp), n=n)
-        ocean = OceanPass(ctx, programs, scene)
+        ocean = OceanPass.for_scene(ctx, programs, scene)
         camera = horizon_camera(size)
         fbo = target(ctx, size)
         fbo.use()

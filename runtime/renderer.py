@@ -54,9 +54,9 @@ class Renderer:
         self.raw = RawGL(ctx)
         self.programs = ProgramCache(ctx)
         self.pbr = PbrPass(ctx, self.programs, scene, self.raw)
-        self.sky = SkyPass(ctx, self.programs, scene)
+        self.sky = SkyPass(ctx, self.programs, scene.sky_cubemap, scene.sun)
         has_ocean = scene.bakeset.has_data(OceanData)  # no sea marker: no ocean
-        self.ocean = OceanPass(ctx, self.programs, scene) if has_ocean else None
+        self.ocean = OceanPass.for_scene(ctx, self.programs, scene) if has_ocean else None
         # A late-bound call, so a wrapped draw_scene (timers, tests) is the one reflected.
         self.mirror = MirrorPass(ctx, self.programs, scene, lambda f: self.draw_scene(f), self.raw)
         self.post = PostPass(ctx, self.programs, lambda: self.target.color)

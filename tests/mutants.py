@@ -47,6 +47,7 @@ DEBUG_VIEWS = "tests/runtime/test_debug_views.py"
 TEXTURE_UPLOAD = "tests/runtime/test_texture_upload.py"
 PANEL = "tests/runtime/test_panel.py"
 ORBIT = "tests/runtime/test_orbit_camera.py"
+FUZZ_RECORDS = "tests/fuzz/test_fuzz_records.py"
 
 
 @dataclass(frozen=True)
@@ -529,6 +530,34 @@ MUTANTS = (
         "self.yaw -= right / radius",
         "self.yaw += right / radius",
         (ORBIT,),
+    ),
+    Mutant(
+        "snapshot-no-read-only-fallback",
+        "bake/snapshot.py",
+        "    except PermissionError:",
+        "    except NotADirectoryError:",
+        (f"{SNAPSHOT}::test_a_read_only_source_folder_bakes_from_a_temporary_copy",),
+    ),
+    Mutant(
+        "snapshot-temporary-folder-kept",
+        "bake/snapshot.py",
+        "            shutil.rmtree(folder, ignore_errors=True)",
+        "            pass",
+        (f"{SNAPSHOT}::test_an_error_in_the_temporary_copy_names_the_source",),
+    ),
+    Mutant(
+        "codec-missing-key-as-keyerror",
+        "runtime/record_codec.py",
+        'raise _fail(where, f"{key}.{f.name}", "missing")',
+        "raise KeyError(f.name)",
+        (f"{FUZZ_RECORDS}::test_damaged_record_json_decodes_or_names_the_key",),
+    ),
+    Mutant(
+        "codec-tuple-length-unchecked",
+        "runtime/record_codec.py",
+        "        elif len(value) != len(args):",
+        "        elif len(value) < len(args):",
+        (f"{FUZZ_RECORDS}::test_damaged_record_json_decodes_or_names_the_key",),
     ),
 )
 

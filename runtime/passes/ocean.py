@@ -23,6 +23,7 @@ from ..ocean import OceanSpectrum, load_spectrum
 from ..ocean.fft_cpu import CpuOceanFFT
 from ..ocean.fft_gpu import GpuOceanFFT, compute_supported
 from ..ocean.tiles import OceanTiles, TileLayout
+from ..scene import Scene, Sun
 
 log = logging.getLogger(__name__)
 
@@ -121,15 +122,19 @@ class OceanPass:
         self,
         ctx: moderngl.Context,
         programs: ProgramCache,
-        scene,
+        data: OceanData,
+        spectrum: OceanSpectrum,
+        sun: Sun,
+        sky: moderngl.TextureCube | None,
         backend: str = "auto",
         look: OceanLook | None = None,
     ) -> None:
-        self.ctx, self.scene = ctx, scene
+        """The ocean of `data` with its baked `spectrum`, lit by `sun` and reflecting `sky`
+        (None: a uniform sky colour)."""
+        self.ctx, self.sun = ctx, sun
         self.look = look or OceanLook()
-        data = scene.bakeset.read(OceanData)
         self.data = data
-        self.baked = load_spectrum(scene.bakeset.path(data.file), data)
+        self.baked = spectrum
         self.spectrum = self.baked  # the baked one under the runtime controls (see apply)
         self.controls: tuple[float, float | None] = (1.0, None)  # (amplitude, choppiness)
         self._baked_lost: np.ndarray | None = None
@@ -150,13 +155,20 @@ class OceanPass:
         self.program = programs.program("ocean_surface.glsl", "ocean_surface.glsl")
         self.vao = self.tiles.vertex_array(self.program)
         self.level = data.level
-        self.sky = scene.sky_cubemap
+        self.sky = sky
         if self.sky is None:
             log.warning("ocean: the scene has no sky cubemap; reflecting a uniform sky colour")
         self._dummy_cube = ctx.texture_cube((1, 1), 4, dtype="f2")
         self._dummy_depth = ctx.depth_texture((1, 1))
         self.scene_depth: moderngl.Texture | None = None
         self._set_static_uniforms(texels)
+
+    @classmethod
+    def for_scene(cls, ctx: moderngl.Context, programs: ProgramCache, scene: Scene, **kwargs):
+        """The ocean of a loaded scene: its ocean step's data and spectrum, sun and sky."""
+        data = scene.bakeset.read(OceanData)
+        spectrum = load_spectrum(scene.bakeset.path(data.file), data)
+        return cls(ctx, programs, data, spectrum, scene.sun, scene.sky_cubemap, **kwargs)
 
     def _set_static_uniforms(self, texels: list[float]) -> None:
         p, look, spec = self.program, self.look, self.spectrum
@@ -248,7 +260,7 @@ class OceanPass:
         p["u_view_proj"].write(gl_bytes(cam.view_proj))
         self._set(p, "u_camera", tuple(float(x) for x in position))
         self._set(p, "u_clip_plane", tuple(float(x) for x in frame.clip_plane))
-        sun = self.scene.sun
+        sun = self.sun
         self._set(p, "u_sun_dir", tuple(float(x) for x in sun.direction))
         self._set(p, "u_sun_irradiance", tuple(float(x) for x in sun.irradiance))
         self._set(p, "u_has_sky", self.sky is not None)

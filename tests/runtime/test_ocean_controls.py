@@ -35,7 +35,7 @@ def passes(module_ctx, tmp_path_factory):
     ctx.__enter__()
     scene = synthetic_scene(ctx, tmp_path_factory.mktemp("controls"), n=32)
     programs = ProgramCache(ctx)
-    out = {b: OceanPass(ctx, programs, scene, backend=b) for b in ("gpu", "cpu")}
+    out = {b: OceanPass.for_scene(ctx, programs, scene, backend=b) for b in ("gpu", "cpu")}
     assert out["gpu"].sim.backend == "gpu" and out["cpu"].sim.backend == "cpu"
     yield out
     for p in out.values():
@@ -120,6 +120,7 @@ def test_panel_writes_the_sliders_into_settings(gl_ctx, monkeypatch):
     fbo = gl_ctx.simple_framebuffer(size)
     settings = Settings()
     panel = Panel.offscreen(gl_ctx, size, settings, OceanControls(12.0, 1.0, 0.8), [])
+    panel.visible = True  # closed at start; Tab opens it
     real = panel_module.imgui.slider_float
     moves: dict[str, float] = {}
     labels: list[str] = []

@@ -24,6 +24,7 @@ import pytest
 
 from bake.pipeline import StepContext, StepResult
 from bake.steps import ocean as ocean_step
+from runtime.contract import MarkersData, SunMarker, encode
 from runtime.frame import Camera, Frame, Settings
 from runtime.gl import check_gl_error, create_headless_context
 from runtime.glsl import ProgramCache
@@ -88,7 +89,9 @@ class FakeBakeset:
 
 
 def bake_sea(out_dir: Path, sea: dict, options: ocean_step.Options) -> FakeBakeset:
-    markers = StepResult("markers", "k", out_dir, {}, {"sea": sea}, {})
+    sun = SunMarker("Sun", (0.0, 1.0, 0.0), (1.0, 1.0, 1.0), 1.0, 0.0)
+    data = encode(MarkersData(sun, (), None, None, (), ())) | {"sea": sea}
+    markers = StepResult("markers", "k", out_dir, {}, data, {})
     ctx = StepContext(
         blend=out_dir / "fake.blend", scene="fake", out_dir=out_dir, deps={"markers": markers}
     )
@@ -192,7 +195,7 @@ def frames_dir(tmp_path_factory) -> Path:
 @pytest.fixture(scope="module")
 def sea_setup(ctx, tmp_path_factory):
     scene = synthetic_scene(ctx, tmp_path_factory.mktemp("ocean"), n=64)
-    ocean = OceanPass(ctx, ProgramCache(ctx), scene)
+    ocean = OceanPass.for_scene(ctx, ProgramCache(ctx), scene)
     return scene, ocean
 
 
@@ -232,7 +235,7 @@ def _horizon_radiance(rays: np.ndarray, sun_dir) -> np.ndarray:
 
 def test_fog_fades_to_the_sky_horizon_not_a_constant(ctx, sea_setup, frames_dir):
     scene, _ = sea_setup
-    ocean = OceanPass(ctx, ProgramCache(ctx), scene, look=OceanLook(fog_density=0.05))
+    ocean = OceanPass.for_scene(ctx, ProgramCache(ctx), scene, look=OceanLook(fog_density=0.05))
     size = (320, 180)
     cam = horizon_camera(size, pitch_deg=-12.0, yaw_dir=(0.95, 0.3))  # the sun just off frame
     img = render(ctx, ocean, cam, size, 0.0)
@@ -257,7 +260,7 @@ def test_flat_sea_reflects_schlick_fresnel(ctx, tmp_path):
         ctx, tmp_path, n=32, sea={"amplitude": 0.0}, sky=white, sun=([0, 1, 0], [0, 0, 0])
     )
     look = OceanLook(scatter=(0, 0, 0), sss=(0, 0, 0))
-    ocean = OceanPass(ctx, ProgramCache(ctx), scene, look=look)
+    ocean = OceanPass.for_scene(ctx, ProgramCache(ctx), scene, look=look)
     size = (96, 64)
     cam = horizon_camera(size, height=2.0, pitch_deg=-35.0)
     img = render(ctx, ocean, cam, size, 0.0, Settings(fog=False))
@@ -293,7 +296,7 @@ def test_cpu_fallback_draws_the_same_frame(ctx, sea_setup):
     1e-3 of the mean radiance per pixel (float32 fields differ by ~1e-7 relative; the RGBA16F
     target rounds to 1e-3)."""
     scene, gpu = sea_setup
-    cpu = OceanPass(ctx, ProgramCache(ctx), scene, backend="cpu")
+    cpu = OceanPass.for_scene(ctx, ProgramCache(ctx), scene, backend="cpu")
     assert cpu.sim.backend == "cpu" and gpu.sim.backend == "gpu"
     size = (160, 90)
     cam = horizon_camera(size)
@@ -323,7 +326,7 @@ def test_a_bad_h0_file_names_itself(ctx, tmp_path):
     scene = synthetic_scene(ctx, tmp_path, n=16)
     (tmp_path / "ocean" / "h0.exr").write_bytes(b"not an exr")
     with pytest.raises(BakedSetError, match="h0.exr.*make bake"):
-        OceanPass(ctx, ProgramCache(ctx), scene)
+        OceanPass.for_scene(ctx, ProgramCache(ctx), scene)
 
 
 def test_mip_roughness_table_bounds(sea_setup):

@@ -104,7 +104,7 @@ def test_displaced_borders_coincide_on_the_gpu(gl, tmp_path):
     ctx = gl
     scene = synthetic_scene(ctx, tmp_path, n=32, sea={"extent": 60.0, "wind_speed": 10.0})
     programs = ProgramCache(ctx)
-    ocean = OceanPass(ctx, programs, scene, look=OceanLook(tile_quads=4))
+    ocean = OceanPass.for_scene(ctx, programs, scene, look=OceanLook(tile_quads=4))
     size = (64, 36)
     cam = horizon_camera(size)
     ocean.update(1.3)
