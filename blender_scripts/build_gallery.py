@@ -22,6 +22,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 import bpy  # noqa: E402
 import gallery_images  # noqa: E402
+from cabin_geometry import smart_uv  # noqa: E402
 from cabin_materials import Tree  # noqa: E402
 from marker_empty import marker_empty  # noqa: E402
 from mathutils import Vector  # noqa: E402
@@ -47,17 +48,7 @@ def link(ob) -> bpy.types.Object:
 
 
 def unwrap(ob) -> None:
-    """Smart UV Project (the contract asks for a UV map on every mesh)."""
-    layer = bpy.context.view_layer
-    for o in layer.objects.selected:
-        o.select_set(False)
-    layer.objects.active = ob
-    ob.select_set(True)
-    bpy.ops.object.mode_set(mode="EDIT")
-    bpy.ops.mesh.select_all(action="SELECT")
-    bpy.ops.uv.smart_project(angle_limit=math.radians(66.0), island_margin=0.01)
-    bpy.ops.object.mode_set(mode="OBJECT")
-    ob.select_set(False)
+    smart_uv(ob, island_margin=0.01)
 
 
 def blocks(name: str, boxes, material) -> bpy.types.Object:

@@ -310,11 +310,12 @@ def finish(
     if matrix is not None:
         ob.matrix_world = matrix
     ensure_collection(coll or _COLLECTION[0]).objects.link(ob)
-    _smart_uv(ob)
+    smart_uv(ob)
     return ob
 
 
-def _smart_uv(ob: bpy.types.Object) -> None:
+def smart_uv(ob: bpy.types.Object, island_margin: float = 0.004) -> None:
+    """Smart UV Project of one object (the contract asks for a UV map on every mesh)."""
     view_layer = bpy.context.view_layer
     for o in view_layer.objects.selected:
         o.select_set(False)
@@ -322,6 +323,6 @@ def _smart_uv(ob: bpy.types.Object) -> None:
     ob.select_set(True)
     bpy.ops.object.mode_set(mode="EDIT")
     bpy.ops.mesh.select_all(action="SELECT")
-    bpy.ops.uv.smart_project(angle_limit=math.radians(66.0), island_margin=0.004)
+    bpy.ops.uv.smart_project(angle_limit=math.radians(66.0), island_margin=island_margin)
     bpy.ops.object.mode_set(mode="OBJECT")
     ob.select_set(False)

@@ -12,6 +12,12 @@ from .frame import Camera
 from .mathutil import look_at, normalize, perspective
 
 
+def yaw_pitch_direction(yaw: float, pitch: float) -> np.ndarray:
+    """Unit vector: yaw 0 looks along -Z, turning toward +X; pitch up toward +Y."""
+    cp = np.cos(pitch)
+    return np.array([np.sin(yaw) * cp, np.sin(pitch), -np.cos(yaw) * cp])
+
+
 @dataclass
 class FlyCamera:
     """Yaw/pitch camera. Yaw 0 looks along -Z; pitch is limited short of straight up/down."""
@@ -39,8 +45,7 @@ class FlyCamera:
 
     @property
     def forward(self) -> np.ndarray:
-        cp = np.cos(self.pitch)
-        return np.array([np.sin(self.yaw) * cp, np.sin(self.pitch), -np.cos(self.yaw) * cp])
+        return yaw_pitch_direction(self.yaw, self.pitch)
 
     @property
     def right(self) -> np.ndarray:

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .camera_path import FlyCamera
+from .camera_path import FlyCamera, yaw_pitch_direction
 from .frame import Camera
 from .mathutil import look_at, perspective
 
@@ -47,8 +47,7 @@ class OrbitCamera:
     @property
     def forward(self) -> np.ndarray:
         """The direction from the (unclamped) eye to the target."""
-        cp = np.cos(self.pitch)
-        return np.array([np.sin(self.yaw) * cp, np.sin(self.pitch), -np.cos(self.yaw) * cp])
+        return yaw_pitch_direction(self.yaw, self.pitch)
 
     @property
     def position(self) -> np.ndarray:
