@@ -39,7 +39,9 @@ READS_BLEND = True
 @dataclass(frozen=True)
 class Options:
     resolution: int = 1024  # texels per side of every baked map (a power of two)
-    samples: int = 16  # Cycles samples for base colour, roughness, metallic, normal
+    # Cycles samples for base colour, roughness, metallic, emission and normal: each routes the
+    # shader's own value (no light, no random ray), so one sample at the texel centre is exact.
+    samples: int = 1
     ao_samples: int = 128  # Cycles samples for ambient occlusion
     ao_distance: float = 0.5  # m; contact occlusion only: the probes carry room-scale shadowing
     padding: int = 8  # texels between charts of a fresh xatlas layout
@@ -53,9 +55,7 @@ class Options:
 
 
 PROFILES = {
-    "preview": Options(
-        resolution=256, samples=4, ao_samples=16, padding=4, lightmap_texels_per_metre=10.0
-    ),
+    "preview": Options(resolution=256, ao_samples=16, padding=4, lightmap_texels_per_metre=10.0),
     "final": Options(),
 }
 
@@ -138,7 +138,9 @@ def run(ctx: StepContext, options: Options) -> SceneData:
             "lightmap_texels_per_metre": options.lightmap_texels_per_metre,
             "lightmap_padding": options.lightmap_padding,
         }
-        result = run_blender_script("export_scene", job, Path(ctx.blend))
+        result = run_blender_script(
+            "export_scene", job, Path(ctx.blend), progress=lambda f: ctx.progress(0.9 * f)
+        )
         ctx.progress(0.9)
         textures = write_textures(Path(tmp), result["maps"], ctx.out_dir, options.bits)
     markers = ctx.deps["markers"].data if "markers" in ctx.deps else None
@@ -147,7 +149,7 @@ def run(ctx: StepContext, options: Options) -> SceneData:
     tangents = fix_tangents(ctx.out_dir / SceneData.GLTF)
     return SceneData(
         gltf=SceneData.GLTF,
-        light_units="radiometric: sun W/m^2, lamps W/sr",
+        light_units="KHR_lights_punctual: sun lux, lamps candela (683 lm/W)",
         materials={m: MaterialFiles(**vars(t)) for m, t in sorted(textures.items())},
         untextured_materials=tuple(untextured),
         zero_tangents_replaced=tangents,
