@@ -203,10 +203,11 @@ def _light_sum(ctx, root, camera_name, tmp_path):
         total += hdr
         if camera_name == "pendant" and name == "emissive":  # the bulb in view
             assert hdr.max() > 1.0, "no emission in the view of the pendant's bulb"
-    # float16 storage of each part and of the full frame: 2^-11 relative, summed over five.
+    # float16 storage of each part and of the full frame: 2^-11 relative, summed over five
+    # (measured: at most 0.001 on every pixel). Every pixel: a bulb is a few of them.
     err = np.abs(total - full) / np.maximum(full, 1e-3)
     assert full.max() > 0.01, "the full frame is black"
-    assert np.percentile(err, 99.9) < 4e-3, f"parts differ from the frame by {err.max():.4f}"
+    assert err.max() < 4e-3, f"parts differ from the frame by up to {err.max():.4f}"
     return full
 
 
