@@ -93,12 +93,18 @@ def damaged(draw, data: Any) -> Any:
     places = [p for p in _paths(data) if p]
     if not places:
         return draw(json_values)
-    path = draw(st.sampled_from(places))
-    parent = data
-    for part in path[:-1]:
-        parent = parent[part]
-    last = path[-1]
     how = draw(st.sampled_from(["remove", "replace", "grow"]))
+
+    def at(path):
+        node = data
+        for part in path:
+            node = node[part]
+        return node
+
+    if how == "grow":  # a list longer (or shorter) than its tuple: lists are the places
+        places = [p for p in places if isinstance(at(p), list)] or places
+    path = draw(st.sampled_from(places))
+    parent, last = at(path[:-1]), path[-1]
     if how == "remove":
         del parent[last]
     elif how == "replace":
