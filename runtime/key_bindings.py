@@ -16,6 +16,7 @@ TOGGLES: tuple[tuple[str, str, str], ...] = (
     ("C", "ocean", "ocean"),
     ("X", "ocean_wireframe", "ocean wireframe"),
     ("F", "fog", "fog"),
+    ("G", "fast_paths", "culling and fast paths"),
 )
 MAX_PRESET_KEYS = 9  # keys 1-9
 

@@ -40,6 +40,7 @@ LIGHTMAP_SHADING = "tests/runtime/test_lightmap_shading.py"
 LIGHTMAP_LOADING = "tests/runtime/test_lightmap_loading.py"
 LIGHTMAP_ONCE = "tests/bake/test_lightmap_light_once.py"
 LIGHTMAP_ATLAS = "tests/bake/test_lightmap_atlas.py"
+LIGHTMAP_PATHS = "tests/bake/test_lightmap_light_paths.py"
 CUBE_FACE = "tests/runtime/test_cube_face.py"
 LAMP_CUBES = "tests/bake/test_lamp_cubes.py"
 FIXTURE_ROOM = "tests/e2e/test_fixture_room_fidelity.py"
@@ -48,12 +49,21 @@ TEXTURE_UPLOAD = "tests/runtime/test_texture_upload.py"
 PANEL = "tests/runtime/test_panel.py"
 ORBIT = "tests/runtime/test_orbit_camera.py"
 FUZZ_RECORDS = "tests/fuzz/test_fuzz_records.py"
+CULLING = "tests/runtime/test_culling.py"
+FAST_PATHS = "tests/e2e/test_fast_paths.py"
+DEPTH_BOUNDS = "tests/runtime/test_shadow_depth_bounds.py"
+OCEAN_CHOICE = "tests/runtime/test_ocean_backend_choice.py"
+MOTION_SCALE = "tests/runtime/test_motion_scale.py"
+VIEWER_WINDOW = (
+    "tests/runtime/test_viewer_window.py::test_render_scale_drops_while_moving_and_returns"
+)
 HDRI_WORLD = "tests/bake/test_hdri_world.py"
 GLB_THREE = "tests/e2e/test_glb_three.py"
 GLTF_LIGHTS = "tests/bake/test_gltf_lights.py"
 CYCLES_PROGRESS = "tests/blender_scripts/test_cycles_progress.py"
 BAKE_LOG = "tests/bake/test_bake_log.py"
 SYSTEM_CHECK = "tests/test_system_check.py"
+DASK = "tests/bake/test_dask_executor.py"
 
 
 @dataclass(frozen=True)
@@ -426,6 +436,20 @@ MUTANTS = (
         (LIGHTMAP_ONCE,),
     ),
     Mutant(
+        "lightmap-unclamped",
+        "bake/steps/lightmap.py",
+        "sky_step.LightPaths(clamp_indirect=10.0)",
+        "sky_step.LightPaths()",
+        (LIGHTMAP_PATHS,),
+    ),
+    Mutant(
+        "lightmap-paths-not-set",
+        "blender_scripts/bake_lightmap.py",
+        'c.sample_clamp_indirect = 0.0, float(paths["clamp_indirect"])',
+        "c.sample_clamp_indirect = 0.0, 0.0",
+        (LIGHTMAP_PATHS,),
+    ),
+    Mutant(
         "lightmap-density-ignored",
         "blender_scripts/uv_layout.py",
         "        options.texels_per_unit = density\n",
@@ -566,6 +590,55 @@ MUTANTS = (
         (f"{FUZZ_RECORDS}::test_damaged_record_json_decodes_or_names_the_key",),
     ),
     Mutant(
+        "cull-negative-vertex",
+        "runtime/culling.py",
+        "corner = np.where(normals >= 0.0, hi, lo)",
+        "corner = np.where(normals >= 0.0, lo, hi)",
+        (CULLING,),
+    ),
+    Mutant(
+        "cull-transposed-matrix",
+        "runtime/passes/pbr.py",
+        "planes = frustum_planes(frame.camera.view_proj) if",
+        "planes = frustum_planes(frame.camera.view_proj.T) if",
+        (FAST_PATHS,),
+    ),
+    Mutant(
+        "lamp-reach-too-short",
+        "runtime/lamp_shadows.py",
+        "return (far + 0.01) / (1.0 - 4.0 * texel_angle)",
+        "return 0.5 * far",
+        (FAST_PATHS,),
+    ),
+    Mutant(
+        "spot-cone-without-box",
+        "runtime/culling.py",
+        "return bool(angle_to_axis > half_angle + widening)",
+        "return bool(angle_to_axis > half_angle)",
+        (CULLING,),
+    ),
+    Mutant(
+        "shadow-bounds-no-gather-margin",
+        "runtime/shadow_map.py",
+        "k = int(np.ceil((r + 1.5) / tile))",
+        "k = int(np.ceil(r / tile))",
+        (DEPTH_BOUNDS,),
+    ),
+    Mutant(
+        "ocean-slower-backend",
+        "runtime/ocean/backend_choice.py",
+        'backend = "gpu" if gpu <= cpu else "cpu"',
+        'backend = "gpu" if gpu >= cpu else "cpu"',
+        (OCEAN_CHOICE,),
+    ),
+    Mutant(
+        "motion-never-refines",
+        "runtime/motion_scale.py",
+        "if now - self._still_since >= self.settle_s:",
+        "if now - self._still_since >= 1e9:",
+        (MOTION_SCALE, VIEWER_WINDOW),
+    ),
+    Mutant(
         "glb-environment-black",
         "bake/export_glb.py",
         "write_hdr(hdr, sky_pixels * units)",
@@ -629,6 +702,13 @@ MUTANTS = (
         (SHADING,),
     ),
     Mutant(
+        "usd-lights-dropped",
+        "bake/steps/usd.py",
+        "    for light in model.lights:\n",
+        "    for light in model.lights[:0]:\n",
+        ("tests/bake/test_usd.py::test_validation_passes_and_can_fail",),
+    ),
+    Mutant(
         "child-progress-at-the-end",
         "bake/blender.py",
         "                for line in proc.stdout:\n",
@@ -644,9 +724,9 @@ MUTANTS = (
     ),
     Mutant(
         "log-temporary-paths",
-        "bake/pipeline.py",
-        '    with _paths_in_log([(f"{tmp}/", ""), (str(tmp), module.NAME)]):\n',
-        "    with _paths_in_log([]):\n",
+        "bake/executors.py",
+        '        with _paths_in_log([(f"{task.out_dir}/", ""), (str(task.out_dir), task.name)]):\n',
+        "        with _paths_in_log([]):\n",
         (BAKE_LOG,),
     ),
     Mutant(
@@ -655,6 +735,37 @@ MUTANTS = (
         "        if printf '%s\\n' $unloadable | grep -qxF \"$name\"; then\n",
         "        if false; then\n",
         (SYSTEM_CHECK,),
+    ),
+    Mutant(
+        "dask-no-retry",
+        "bake/dask_executor.py",
+        "ATTEMPTS = 2  # a task is run at most twice",
+        "ATTEMPTS = 1",
+        (f"{DASK}::test_worker_killed_mid_render_is_retried",),
+    ),
+    Mutant(
+        "dask-results-unverified",
+        "bake/dask_executor.py",
+        "        if hashlib.sha256(data).hexdigest() != digest:",
+        "        if False:",
+        (f"{DASK}::test_damaged_results_are_caught_and_rerun",),
+    ),
+    Mutant(
+        "dask-worker-paths-in-errors",
+        "bake/dask_executor.py",
+        "        path = path.replace(private, own)\n"
+        "        problem = problem.replace(private, own)\n",
+        "        pass\n",
+        (f"{DASK}::test_bake_error_on_a_worker_is_the_local_one_line_error",),
+    ),
+    Mutant(
+        "dask-worker-own-options",
+        "bake/dask_executor.py",
+        "    _forward_logs(level)\n    worker = get_worker()\n",
+        "    _forward_logs(level)\n    worker = get_worker()\n    import importlib\n\n"
+        "    task = replace(task, options=importlib.import_module(task.module)"
+        '.PROFILES["preview"])\n',
+        (f"{DASK}::test_two_workers_bake_the_local_files",),
     ),
 )
 

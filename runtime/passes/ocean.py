@@ -8,6 +8,7 @@ instanced tile grid with runtime/shaders/ocean_surface.glsl into the bound HDR f
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from statistics import NormalDist
 
@@ -20,10 +21,10 @@ from ..gl import is_software_rasterizer
 from ..glsl import ProgramCache
 from ..mathutil import gl_bytes
 from ..ocean import OceanSpectrum, load_spectrum
+from ..ocean.backend_choice import BackendChoice, choose_backend, time_updates
 from ..ocean.fft_cpu import CpuOceanFFT
 from ..ocean.fft_gpu import GpuOceanFFT, compute_supported
 from ..ocean.tiles import OceanTiles, TileLayout
-from ..scene import Scene, Sun
 
 log = logging.getLogger(__name__)
 
@@ -122,30 +123,25 @@ class OceanPass:
         self,
         ctx: moderngl.Context,
         programs: ProgramCache,
-        data: OceanData,
-        spectrum: OceanSpectrum,
-        sun: Sun,
-        sky: moderngl.TextureCube | None,
+        scene,
         backend: str = "auto",
         look: OceanLook | None = None,
+        measure: Callable[[object], float] | None = None,
     ) -> None:
-        """The ocean of `data` with its baked `spectrum`, lit by `sun` and reflecting `sky`
-        (None: a uniform sky colour)."""
-        self.ctx, self.sun = ctx, sun
+        """backend: "gpu", "cpu" or "auto" (time both, keep the faster: backend_choice.py);
+        measure(sim) -> ms replaces the timing of one backend's updates (tests)."""
+        self.ctx, self.scene = ctx, scene
         self.look = look or OceanLook()
+        data = scene.bakeset.read(OceanData)
         self.data = data
-        self.baked = spectrum
+        self.baked = load_spectrum(scene.bakeset.path(data.file), data)
         self.spectrum = self.baked  # the baked one under the runtime controls (see apply)
         self.controls: tuple[float, float | None] = (1.0, None)  # (amplitude, choppiness)
         self._baked_lost: np.ndarray | None = None
         if self.spectrum.cascades > MAX_CASCADES:
             raise ValueError(f"{self.spectrum.cascades} ocean cascades, at most {MAX_CASCADES}")
-        use_gpu = backend == "gpu" or (backend == "auto" and compute_supported(ctx))
-        if use_gpu:
-            self.sim = GpuOceanFFT(ctx, programs, self.spectrum)
-        else:
-            log.info("ocean: numpy FFT fallback (GL %d, backend %s)", ctx.version_code, backend)
-            self.sim = CpuOceanFFT(ctx, self.spectrum)
+        self.sim, self.backend_choice = self._make_sim(ctx, programs, backend, measure)
+        log.info("%s", self.backend_choice.describe())
         # Grazing views need anisotropic filtering of the slopes; llvmpipe's costs 1000x.
         self.sim.slope.anisotropy = 1.0 if is_software_rasterizer(ctx) else self.look.anisotropy
         texels = [p / self.spectrum.n for p in self.spectrum.patch_sizes]
@@ -155,7 +151,7 @@ class OceanPass:
         self.program = programs.program("ocean_surface.glsl", "ocean_surface.glsl")
         self.vao = self.tiles.vertex_array(self.program)
         self.level = data.level
-        self.sky = sky
+        self.sky = scene.sky_cubemap
         if self.sky is None:
             log.warning("ocean: the scene has no sky cubemap; reflecting a uniform sky colour")
         self._dummy_cube = ctx.texture_cube((1, 1), 4, dtype="f2")
@@ -163,12 +159,20 @@ class OceanPass:
         self.scene_depth: moderngl.Texture | None = None
         self._set_static_uniforms(texels)
 
-    @classmethod
-    def for_scene(cls, ctx: moderngl.Context, programs: ProgramCache, scene: Scene, **kwargs):
-        """The ocean of a loaded scene: its ocean step's data and spectrum, sun and sky."""
-        data = scene.bakeset.read(OceanData)
-        spectrum = load_spectrum(scene.bakeset.path(data.file), data)
-        return cls(ctx, programs, data, spectrum, scene.sun, scene.sky_cubemap, **kwargs)
+    def _make_sim(self, ctx, programs, backend: str, measure) -> tuple[object, BackendChoice]:
+        if backend == "cpu" or (backend == "auto" and not compute_supported(ctx)):
+            why = "asked for" if backend == "cpu" else f"GL {ctx.version_code}: no compute shaders"
+            return CpuOceanFFT(ctx, self.spectrum), BackendChoice("cpu", {}, why)
+        gpu = GpuOceanFFT(ctx, programs, self.spectrum)
+        if backend == "gpu":
+            return gpu, BackendChoice("gpu", {}, "asked for")
+        cpu = CpuOceanFFT(ctx, self.spectrum)
+        measure = measure or (lambda sim: time_updates(sim, ctx.finish))
+        choice = choose_backend({sim.backend: measure(sim) for sim in (gpu, cpu)})
+        keep, drop = (gpu, cpu) if choice.backend == "gpu" else (cpu, gpu)
+        drop.release()
+        keep.time = None  # the timed updates' fields are not this frame's
+        return keep, choice
 
     def _set_static_uniforms(self, texels: list[float]) -> None:
         p, look, spec = self.program, self.look, self.spectrum
@@ -260,7 +264,7 @@ class OceanPass:
         p["u_view_proj"].write(gl_bytes(cam.view_proj))
         self._set(p, "u_camera", tuple(float(x) for x in position))
         self._set(p, "u_clip_plane", tuple(float(x) for x in frame.clip_plane))
-        sun = self.sun
+        sun = self.scene.sun
         self._set(p, "u_sun_dir", tuple(float(x) for x in sun.direction))
         self._set(p, "u_sun_irradiance", tuple(float(x) for x in sun.irradiance))
         self._set(p, "u_has_sky", self.sky is not None)

@@ -35,7 +35,7 @@ def passes(module_ctx, tmp_path_factory):
     ctx.__enter__()
     scene = synthetic_scene(ctx, tmp_path_factory.mktemp("controls"), n=32)
     programs = ProgramCache(ctx)
-    out = {b: OceanPass.for_scene(ctx, programs, scene, backend=b) for b in ("gpu", "cpu")}
+    out = {b: OceanPass(ctx, programs, scene, backend=b) for b in ("gpu", "cpu")}
     assert out["gpu"].sim.backend == "gpu" and out["cpu"].sim.backend == "cpu"
     yield out
     for p in out.values():
