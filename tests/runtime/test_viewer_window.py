@@ -152,7 +152,7 @@ def test_viewer_keys_and_screenshots(display, two_preset_scene, tmp_path):
         print("toggles that change the test scene:", changed)
 
         viewer.xdotool("keydown", "w")
-        time.sleep(0.6)
+        time.sleep(1.5)  # held over a few frames of a loaded software rasterizer
         viewer.xdotool("keyup", "w")
         assert _differs(viewer.shot(), base), "W did not move the camera"
         viewer.keys("1")
