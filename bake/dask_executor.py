@@ -370,4 +370,6 @@ class DaskExecutor:
         self._running.clear()
         self.client.close()
         if self.cluster is not None:
+            if self.level > logging.DEBUG:  # a busy worker killed at the end costs the bake nothing
+                logging.getLogger("distributed").setLevel(logging.ERROR)
             self.cluster.close()
