@@ -275,6 +275,18 @@ def _validate(args: argparse.Namespace) -> int:
     return validate_command(args.baked, args.json)
 
 
+def _export_arguments(p: argparse.ArgumentParser) -> None:
+    from .export_glb import add_arguments
+
+    add_arguments(p)
+
+
+def _export(args: argparse.Namespace) -> int:
+    from .export_glb import run_command
+
+    return run_command(args)
+
+
 # --- the command table ------------------------------------------------------------------------
 
 COMMANDS: dict[str, Command] = {
@@ -286,6 +298,7 @@ COMMANDS: dict[str, Command] = {
     ),
     "inspect": Command("summarise a baked scene", _inspect_arguments, _inspect),
     "validate": Command("check a baked scene's files, exit 0 or 2", _validate_arguments, _validate),
+    "export": Command("a baked scene as one .glb and an .hdr", _export_arguments, _export),
 }
 
 

@@ -227,6 +227,12 @@ def _setup_cycles(scene, threads: int, ao_distance: float):
     cycles.seed = 0
     cycles.use_animated_seed = False
     cycles.use_denoising = False
+    # Blender's defaults, which the bakes used to take from the .blend: fixed here so that a
+    # .blend's own render settings do not change the maps. (In a bake the threshold does not
+    # act: AO next to a wall came out equally noisy at 0.002, 0.01 and 1.0.)
+    cycles.use_adaptive_sampling = True
+    cycles.adaptive_threshold = 0.01
+    cycles.adaptive_min_samples = 0
     scene.render.threads_mode = "FIXED"
     scene.render.threads = threads
     world, scene.world = scene.world, bpy.data.worlds.new("seacabin-bake-world")

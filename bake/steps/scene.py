@@ -39,7 +39,9 @@ READS_BLEND = True
 @dataclass(frozen=True)
 class Options:
     resolution: int = 1024  # texels per side of every baked map (a power of two)
-    samples: int = 16  # Cycles samples for base colour, roughness, metallic, normal
+    # Cycles samples for base colour, roughness, metallic, emission and normal: each routes the
+    # shader's own value (no light, no random ray), so one sample at the texel centre is exact.
+    samples: int = 1
     ao_samples: int = 128  # Cycles samples for ambient occlusion
     ao_distance: float = 0.5  # m; contact occlusion only: the probes carry room-scale shadowing
     padding: int = 8  # texels between charts of a fresh xatlas layout
@@ -53,9 +55,7 @@ class Options:
 
 
 PROFILES = {
-    "preview": Options(
-        resolution=256, samples=4, ao_samples=16, padding=4, lightmap_texels_per_metre=10.0
-    ),
+    "preview": Options(resolution=256, ao_samples=16, padding=4, lightmap_texels_per_metre=10.0),
     "final": Options(),
 }
 
