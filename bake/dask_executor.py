@@ -296,7 +296,14 @@ class DaskExecutor:
             logging.getLogger("distributed").setLevel(logging.WARNING)
         try:
             if scheduler.startswith(LOCAL_CLUSTER):
-                with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+                # worker-ttl off: a worker whose step holds the GIL for minutes (a busy machine
+                # made one miss its heartbeats for 7 minutes) is not restarted mid-step; a dead
+                # one is still seen at once, its nanny and its connection go with it.
+                config = {
+                    "distributed.scheduler.allowed-failures": 0,
+                    "distributed.scheduler.worker-ttl": None,
+                }
+                with dask.config.set(config):
                     self.cluster = LocalCluster(
                         n_workers=int(scheduler[len(LOCAL_CLUSTER) :]),
                         processes=True,
