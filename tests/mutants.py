@@ -157,8 +157,8 @@ MUTANTS = (
     Mutant(
         "ibl-energy-split-dropped",
         "runtime/shaders/ibl.glsl",
-        "vec3 diffuse = (1.0 - spec_albedo) * (1.0 - metallic) * base_color",
-        "vec3 diffuse = (1.0 - metallic) * base_color",
+        "    return (1.0 - spec_albedo) * (1.0 - metallic) * base_color;",
+        "    return (1.0 - metallic) * base_color;",
         (SHADING,),
     ),
     Mutant(
@@ -296,9 +296,9 @@ MUTANTS = (
     ),
     Mutant(
         "exr-decoded-before-size-check",
-        "runtime/image_files.py",
-        "        _check_size(path, what, w, h, 4 * c)",
-        "        pass",
+        "runtime/image_read.py",
+        "        if max_bytes is not None and w * h * 4 * c > max_bytes:",
+        "        if False:",
         (HOSTILE_IMAGES,),
     ),
     Mutant(
