@@ -73,6 +73,9 @@ def _pack(path: Path) -> dict[str, tuple[str, bytes]]:
 def verified(files: dict[str, tuple[str, bytes]], where: Path, what: str) -> dict[str, bytes]:
     """The bytes of every file, each checked against the sha256 its worker reported."""
     for rel, (digest, data) in files.items():
+        # A name from another machine may point anywhere: only plain names inside `where`.
+        if rel and (Path(rel).is_absolute() or ".." in Path(rel).parts or "\0" in rel):
+            raise BakeError(where, f"{what}: the worker reported a file {rel!r} outside its output")
         if hashlib.sha256(data).hexdigest() != digest:
             raise BakeError(
                 where / rel if rel else where,

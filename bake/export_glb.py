@@ -39,9 +39,10 @@ import numpy as np
 
 from runtime.bakeset import BakedSet, BakedSetError
 from runtime.contract import LightmapData, SceneData, SkyData
+from runtime.gltf_model import GltfError, load_model
+from runtime.image_files import check_image_header, read_exr
 
 from .errors import BakeError
-from .ibl.cubemap import read_panorama
 
 log = logging.getLogger(__name__)
 
@@ -127,14 +128,13 @@ def srgb_encode(linear: np.ndarray) -> np.ndarray:
     return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
 
 
-def lightmap_png(exr: Path, png: Path) -> float:
+def lightmap_png(exr: Path, png: Path, size: tuple[int, int] | None = None) -> float:
     """The float lightmap as an sRGB-encoded 8-bit PNG over its brightest texel; returns that
-    scale (linear value = sRGB-decoded texel x scale)."""
+    scale (linear value = sRGB-decoded texel x scale). Read as the viewer reads it: its size
+    checked from the header, every value finite."""
     from PIL import Image
 
-    from runtime.image_read import read_float_image
-
-    texels = read_float_image(exr, "lightmap", channels=3)[..., :3]
+    texels = read_exr(exr, "lightmap", size=size, channels=3)[..., :3]
     scale = float(texels.max())
     if not math.isfinite(scale) or scale <= 0:
         scale = 1.0
@@ -199,26 +199,76 @@ def lightmapped_materials(gltf: dict) -> set[int]:
     return with_uv1 - without
 
 
+def _outside_the_set(bakeset: BakedSet, *outputs: Path) -> None:
+    """An export never writes into the set it reads (the set's files are hashed as baked)."""
+    for out in outputs:
+        if out.resolve().is_relative_to(bakeset.root):
+            raise BakeError(out, f"output lies inside the baked set {bakeset.root}")
+
+
+def write_atomically(path: Path, write) -> None:
+    """`write(temporary path)`, then the temporary renamed over `path`: `path` is either its
+    old file or the whole new one, never a partial one (a failure, Ctrl-C, a full disk). The
+    temporary lies beside `path` (same file system, so the rename is atomic) and keeps the
+    suffix, which OpenImageIO picks the format by."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
+    os.close(fd)
+    tmp = Path(name)
+    try:
+        write(tmp)
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise BakeError(path, f"cannot write ({exc.strerror or exc})") from None
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
 def export(baked: Path, glb: Path, hdr: Path | None = None, options: Options = Options()) -> dict:
-    """Write `glb` (and `hdr`, default: beside it) from the baked set; returns a summary."""
+    """Write `glb` (and `hdr`, default: beside it) from the baked set; returns a summary.
+
+    The set is read as the viewer reads it, every check before anything is encoded: the
+    manifest and its hashes (runtime/bakeset.py), the glTF's structure and that every file it
+    uses is listed (runtime/gltf_model.py), image sizes from their headers and float maps
+    finite (runtime/image_files.py). Any failure is one BakeError naming the file."""
     hdr = hdr or glb.with_suffix(".hdr")
     try:
         bakeset = BakedSet(baked)
+    except BakedSetError as exc:
+        raise BakeError(exc.path, exc.problem) from None
+    try:  # the set stays open (pinned, bake/publish.py) until the last file is read
+        return _export_set(bakeset, glb, hdr, options)
+    finally:
+        bakeset.close()
+
+
+def _export_set(bakeset: BakedSet, glb: Path, hdr: Path, options: Options) -> dict:
+    gltf_path = bakeset.root / "manifest.json"
+    try:
+        _outside_the_set(bakeset, glb, hdr)
         scene = bakeset.read(SceneData)
         sky = bakeset.read(SkyData)
         lightmap = bakeset.read(LightmapData) if bakeset.has_data(LightmapData) else None
         gltf_path = bakeset.path(scene.gltf)
+        load_model(gltf_path, confine=bakeset.listed)
         gltf = json.loads(gltf_path.read_text())
         (buffer,) = gltf["buffers"]
         blob = _Blob(gltf, bakeset.listed(gltf_path.parent / buffer["uri"]).read_bytes())
         images = [bakeset.listed(gltf_path.parent / im["uri"]) for im in gltf.get("images", [])]
-        sky_pixels = read_panorama(bakeset.path(sky.file))
+        for png in images:
+            check_image_header(png)  # basisu would decode whatever size the header claims
+        sky_size = (sky.width, sky.height)
+        sky_pixels = read_exr(bakeset.path(sky.file), "sky panorama", sky_size, channels=3)
         lightmap_exr = bakeset.path(lightmap.file) if lightmap else None
+        roles = texture_roles(gltf)
     except BakedSetError as exc:
         raise BakeError(exc.path, exc.problem) from None
-    except (KeyError, ValueError, TypeError) as exc:
-        raise BakeError(baked, f"the baked glTF cannot be exported ({exc!r})") from None
-    roles = texture_roles(gltf)
+    except GltfError as exc:
+        raise BakeError(gltf_path, exc.problem) from None
+    except (KeyError, IndexError, ValueError, TypeError, AttributeError) as exc:
+        raise BakeError(gltf_path, f"the baked glTF cannot be exported ({exc!r})") from None
     with tempfile.TemporaryDirectory(prefix="seacabin-export-") as tmp:
         for i, png in enumerate(images):
             ktx2 = Path(tmp) / f"{i}.ktx2"
@@ -234,7 +284,10 @@ def export(baked: Path, glb: Path, hdr: Path | None = None, options: Options = O
         scale = None
         if lightmap_exr is not None:
             png = Path(tmp) / "lightmap.png"
-            scale = lightmap_png(lightmap_exr, png)
+            try:
+                scale = lightmap_png(lightmap_exr, png, tuple(lightmap.size))
+            except BakedSetError as exc:
+                raise BakeError(exc.path, exc.problem) from None
             ktx2 = Path(tmp) / "lightmap.ktx2"
             # UASTC: ETC1S's block error would show across the lightmap's smooth gradients;
             # no mipmaps: charts lie a texel or two apart.
@@ -269,13 +322,11 @@ def export(baked: Path, glb: Path, hdr: Path | None = None, options: Options = O
         gltf[key] = sorted(set(gltf.get(key, [])) | {EXTENSION})
     buffer.pop("uri")
     buffer["byteLength"] = len(blob.data)
-    glb.parent.mkdir(parents=True, exist_ok=True)
-    pack_glb(gltf, bytes(blob.data), glb)
     units = 1.0
     if lights_photometric(scene):
         units = LUMENS_PER_WATT  # radiance in the lights' lm: W/(m^2 sr) x 683
-    hdr.parent.mkdir(parents=True, exist_ok=True)
-    write_hdr(hdr, sky_pixels * units)
+    write_atomically(hdr, lambda tmp: write_hdr(tmp, sky_pixels * units))
+    write_atomically(glb, lambda tmp: pack_glb(gltf, bytes(blob.data), tmp))
     summary = {
         "glb": str(glb),
         "glb_bytes": glb.stat().st_size,

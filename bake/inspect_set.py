@@ -33,7 +33,7 @@ def _sizes(s: BakedSet) -> dict:
     """The resolution of each kind of baked map, where the set has it."""
     sizes: dict = {}
     scene = s.manifest["steps"].get("scene", {}).get("options", {})
-    if "resolution" in scene:
+    if isinstance(scene, dict) and "resolution" in scene:
         sizes["material_textures"] = scene["resolution"]
     if s.has_data(ShadowData):
         shadow = s.read(ShadowData)
@@ -143,7 +143,7 @@ def _mb(n: int) -> str:
 
 
 def format_text(info: dict) -> str:
-    source = info["source"] or {}
+    source = info["source"] if isinstance(info["source"], dict) else {}
     lines = [
         f"{info['scene']}: {info['path']}",
         f"  profile {info['profile']}, schema {info['schema_version']}, "

@@ -4,7 +4,9 @@ exit 0 when all pass, 2 when one fails.
 - manifest: the schema version and every step's data against its runtime/contract.py record
   (runtime/bakeset.py, the viewer's own reader);
 - hashes: every file the manifest names exists and has its sha256;
-- gltf: the Khronos glTF-Validator, 0 errors (warnings listed), where it is installed
+- images: every PNG and EXR within the viewer's limits, from its header, and float maps finite;
+- gltf: read by the viewer's loader (every file it uses listed in the manifest, so hashed), then
+  the Khronos glTF-Validator, 0 errors (warnings listed), where it is installed
   (bake/gltf_validator.py); skipped, and said so, where it is not;
 - usd: every registered UsdValidation validator, 0 errors (warnings listed).
 A check that cannot run because an earlier one failed is reported as skipped.
@@ -19,6 +21,7 @@ from pathlib import Path
 
 from runtime.bakeset import BakedSet, BakedSetError
 from runtime.contract import SceneData, UsdData
+from runtime.gltf_model import GltfError, load_model
 
 from . import gltf_validator
 
@@ -33,14 +36,35 @@ class Check:
     warnings: list[str] = field(default_factory=list)
 
 
+def _images(s: BakedSet) -> Check:
+    """Every image of the set read as the viewer reads it, one at a time: sizes from the
+    header within its caps before decoding, float maps finite (runtime/image_files.py)."""
+    from runtime.image_files import check_image_header, read_exr
+
+    pngs = [rel for rel in s.manifest["files"] if rel.endswith(".png")]
+    exrs = [rel for rel in s.manifest["files"] if rel.endswith(".exr")]
+    try:
+        for rel in pngs:
+            check_image_header(s.path(rel))
+        for rel in exrs:
+            read_exr(s.path(rel), "float map")
+    except BakedSetError as exc:
+        return Check("images", FAIL, str(exc))
+    return Check("images", PASS, f"{len(pngs)} PNG and {len(exrs)} EXR files within the limits")
+
+
 def _gltf(s: BakedSet) -> Check:
     if not s.has_step(SceneData.STEP):
         return Check("gltf", SKIP, "the set has no scene step")
+    path = s.path(s.read(SceneData).gltf)
+    try:  # the viewer's own reading: well-formed, every file it uses listed and so hashed
+        load_model(path, confine=s.listed)
+    except GltfError as exc:
+        return Check("gltf", FAIL, f"{path}: {exc.problem}")
     if not gltf_validator.available():
         return Check(
             "gltf", SKIP, f"Khronos glTF-Validator not installed ({gltf_validator.INSTALL})"
         )
-    path = s.path(s.read(SceneData).gltf)
     report = gltf_validator.validate(path)
     errors = gltf_validator.problems(report, max_severity=0)
     warnings = [w for w in gltf_validator.problems(report) if w not in errors]
@@ -70,7 +94,8 @@ def checks(baked: Path) -> list[Check]:
         s = BakedSet(baked, verify=False)
     except BakedSetError as exc:
         out = [Check("manifest", FAIL, str(exc))]
-        return out + [Check(n, SKIP, "the manifest failed") for n in ("hashes", "gltf", "usd")]
+        skipped = ("hashes", "images", "gltf", "usd")
+        return out + [Check(n, SKIP, "the manifest failed") for n in skipped]
     try:
         steps = ", ".join(s.manifest["steps"])
         out = [
@@ -80,10 +105,14 @@ def checks(baked: Path) -> list[Check]:
             s.verify()
         except BakedSetError as exc:
             out.append(Check("hashes", FAIL, str(exc)))
-            return out + [Check(n, SKIP, "a file failed its hash") for n in ("gltf", "usd")]
+            skipped = ("images", "gltf", "usd")
+            return out + [Check(n, SKIP, "a file failed its hash") for n in skipped]
         out.append(Check("hashes", PASS, f"{len(s.manifest['files'])} files match their sha256"))
-        out.append(_gltf(s))
-        out.append(_usd(s))
+        for name, check in (("images", _images), ("gltf", _gltf), ("usd", _usd)):
+            try:
+                out.append(check(s))
+            except BakedSetError as exc:  # e.g. a file the glTF uses that is not listed
+                out.append(Check(name, FAIL, str(exc)))
         return out
     finally:
         s.close()

@@ -99,6 +99,11 @@ class BakedSet:
         steps = manifest.get("steps")
         if not isinstance(files, dict) or not isinstance(steps, dict):
             raise BakedSetError(manifest_path, "manifest lacks its 'files' or 'steps' table")
+        for name, entry in steps.items():
+            step_files = entry.get("files", []) if isinstance(entry, dict) else None
+            if not isinstance(step_files, list) or not all(f in files for f in step_files):
+                problem = f"steps.{name}: not an object whose 'files' are files of the manifest"
+                raise BakedSetError(manifest_path, problem)
         self.manifest = manifest
         self._listed = {self._resolve(rel) for rel in files}
         self._records = {}

@@ -8,6 +8,7 @@ values. Every failure is a BakedSetError naming the file.
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -46,12 +47,25 @@ def read_exr(
     return pixels
 
 
+def check_image_header(path: Path, what: str = "texture") -> tuple[int, int]:
+    """(width, height) of an 8-bit image from its header alone, within read_rgba8's limits
+    (for tools that hand the file to another decoder)."""
+    return _read_8bit(path, what, decode=False)
+
+
 def read_rgba8(path: Path, what: str = "texture") -> Image.Image:
     """An 8-bit image as RGBA, its size checked from the header before it is decoded."""
+    return _read_8bit(path, what, decode=True)
+
+
+def _read_8bit(path: Path, what: str, decode: bool):
     try:
-        with Image.open(path) as image:  # reads the header only
-            _check_size(path, what, image.width, image.height, 4)
-            return image.convert("RGBA")
+        with warnings.catch_warnings():
+            # PIL warns from 89 Mpx; our cap refuses far less, with its own one line.
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            with Image.open(path) as image:  # reads the header only
+                _check_size(path, what, image.width, image.height, 4)
+                return image.convert("RGBA") if decode else image.size
     except Image.DecompressionBombError:  # PIL's own cap, above ours: a header claiming more
         raise BakedSetError(path, f"{what} claims more than {MAX_SIDE}^2 pixels") from None
     except (OSError, ValueError, SyntaxError) as exc:

@@ -188,10 +188,18 @@ def mip_chain(faces: np.ndarray, levels: int | None = None) -> list[np.ndarray]:
     return chain
 
 
+# A panorama's size is checked from its header before it is decoded (a few bytes can claim
+# any size): 16384 px wide, 1 GiB decoded (an 8k RGBA float HDRI is 512 MiB).
+MAX_PANORAMA_SIDE = 16384
+MAX_PANORAMA_BYTES = 1 << 30
+
+
 def read_panorama(path: Path | str) -> np.ndarray:
     """An equirectangular HDR/EXR as float32 (H, W, 3) linear RGB, through OpenImageIO."""
     try:
-        pixels = read_float_image(path)
+        pixels = read_float_image(
+            path, "panorama", max_bytes=MAX_PANORAMA_BYTES, max_side=MAX_PANORAMA_SIDE
+        )
     except ImageReadError as exc:
         raise BakeError(exc.path, exc.problem) from None
     h, w = pixels.shape[:2]

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import hashlib
+
 import pytest
 
 from bake import cli, pipeline
 from bake.cycles_jobs import file_ref, resolve
+from bake.errors import BakeError
 
 from .cheap_bake import CHEAP_STEPS, _load_cheap
 
@@ -42,3 +45,31 @@ def test_a_bad_scheduler_is_one_line_and_leaves_the_set(scheduler, tmp_path, cap
     assert len(err) == 1
     assert err[0].startswith(f"seacabin-bake: error: {blend}: --scheduler {scheduler}: ")
     assert (tmp_path / "baked" / "scene" / "manifest.json").read_text() == published
+
+
+def test_result_bytes_with_a_wrong_sha256_are_refused(tmp_path):
+    from bake.dask_executor import verified
+
+    good = b"the sky as the worker wrote it"
+    files = {"sky.exr": (hashlib.sha256(good).hexdigest(), good[:-1] + b"?")}
+    with pytest.raises(BakeError) as info:
+        verified(files, tmp_path, "step sky")
+    assert str(info.value) == (
+        f"{tmp_path / 'sky.exr'}: step sky: the bytes that arrived do not match the sha256 the "
+        "worker reported; not used"
+    )
+    assert verified({"sky.exr": (hashlib.sha256(good).hexdigest(), good)}, tmp_path, "s") == {
+        "sky.exr": good
+    }
+
+
+@pytest.mark.parametrize("rel", ["../../elsewhere.txt", "/etc/evil", "a/../../b"])
+def test_a_result_file_named_outside_its_output_is_refused(tmp_path, rel):
+    from bake.dask_executor import verified
+
+    data = b"x"
+    with pytest.raises(BakeError) as info:
+        verified({rel: (hashlib.sha256(data).hexdigest(), data)}, tmp_path, "step sky")
+    assert str(info.value) == (
+        f"{tmp_path}: step sky: the worker reported a file {rel!r} outside its output"
+    )

@@ -9,6 +9,7 @@ irradiance on a plane facing the sun is known in closed form: E = L pi sin^2 r.
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -187,4 +188,24 @@ def test_bad_hdri_is_one_line_naming_it(tmp_path, capsys, kind, problem):
     assert code == 2
     assert len(err) == 1, err
     assert str(image) in err[0] and problem in err[0], err[0]
+    assert not (tmp_path / "baked" / "test").exists()
+
+
+@pytest.mark.slow
+def test_an_hdri_claiming_a_huge_size_is_refused_from_its_header(tmp_path):
+    """An 8x8 EXR whose header claims 16384x8192 RGBA (2 GiB decoded) stops the bake at step
+    markers with one line naming it, before decoding: peak RSS of the bake under 1 GiB."""
+    from tests.peak_rss import run_measured
+    from tests.runtime.test_hostile_images import exr_claiming
+
+    blend, image = _bad_hdri_blend(tmp_path, "nan")  # an .exr the .blend names
+    exr_claiming(image, 16384, 8192, channels=4)  # rewritten after Blender saved the .blend
+    cmd = [sys.executable, "-m", "bake.cli", str(blend), "--out", str(tmp_path / "baked")]
+    status, output, peak_mib = run_measured([*cmd, "--only", "markers"], tmp_path / "bake.log")
+    err = [line for line in output.splitlines() if line.strip()]
+    assert status == 2, output
+    assert err == [
+        f"seacabin-bake: error: {image}: panorama is 16384x8192, more than 1024 MiB decoded"
+    ]
+    assert peak_mib < 1024, f"peak RSS {peak_mib:.0f} MiB"
     assert not (tmp_path / "baked" / "test").exists()

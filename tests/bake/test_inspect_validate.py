@@ -88,7 +88,13 @@ def test_validate_passes_the_cabin(baked_cabin, capsys):
     require_validator()
     status, out = _run(capsys, "validate", str(baked_cabin), "--json")
     assert status == 0, out
-    assert _checks(out) == {"manifest": "ok", "hashes": "ok", "gltf": "ok", "usd": "ok"}
+    assert _checks(out) == {
+        "manifest": "ok",
+        "hashes": "ok",
+        "images": "ok",
+        "gltf": "ok",
+        "usd": "ok",
+    }
 
 
 def test_validate_fails_a_changed_texture(baked_cabin, tmp_path, capsys):
