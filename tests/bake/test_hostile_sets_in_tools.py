@@ -205,18 +205,17 @@ def _nan_sky(root: Path) -> dict[str, str]:
 BOMBS = {"huge-png": _huge_png, "huge-sky-exr": _huge_sky_exr, "nan-sky": _nan_sky}
 
 
+@pytest.mark.parametrize("command", ("validate", "export"))
 @pytest.mark.parametrize("bomb", BOMBS)
-def test_an_image_bomb_is_refused_with_bounded_memory(baked_copy, bomb):
-    lines = BOMBS[bomb](baked_copy)
-    for command, line in lines.items():
-        log = baked_copy.parent / f"{command}.log"
-        cmd = [sys.executable, "-m", "bake.cli", *_argv(command, baked_copy)]
-        status, output, peak_mib = run_measured(cmd, log)
-        if command == "validate":
-            _assert_refused(command, baked_copy, status, output, "", line)
-        else:
-            _assert_refused(command, baked_copy, status, "", output, line)
-        assert peak_mib < 1024, f"{command}: peak RSS {peak_mib:.0f} MiB"
+def test_an_image_bomb_is_refused_with_bounded_memory(baked_copy, bomb, command):
+    line = BOMBS[bomb](baked_copy)[command]
+    cmd = [sys.executable, "-m", "bake.cli", *_argv(command, baked_copy)]
+    status, output, peak_mib = run_measured(cmd, baked_copy.parent / f"{command}.log")
+    if command == "validate":
+        _assert_refused(command, baked_copy, status, output, "", line)
+    else:
+        _assert_refused(command, baked_copy, status, "", output, line)
+    assert peak_mib < 1024, f"{command}: peak RSS {peak_mib:.0f} MiB"
 
 
 # --- export's outputs ------------------------------------------------------------------------
