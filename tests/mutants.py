@@ -58,6 +58,8 @@ GLTF_LIGHTS = "tests/bake/test_gltf_lights.py"
 CYCLES_PROGRESS = "tests/blender_scripts/test_cycles_progress.py"
 BAKE_LOG = "tests/bake/test_bake_log.py"
 SYSTEM_CHECK = "tests/test_system_check.py"
+TOOLS_HOSTILE = "tests/bake/test_hostile_sets_in_tools.py"
+EXECUTORS = "tests/bake/test_executors.py"
 DASK = "tests/bake/test_dask_executor.py"
 
 
@@ -628,6 +630,34 @@ MUTANTS = (
         "    task = replace(task, options=importlib.import_module(task.module)"
         '.PROFILES["preview"])\n',
         (f"{DASK}::test_two_workers_bake_the_local_files",),
+    ),
+    Mutant(
+        "step-table-shape-unchecked",
+        "runtime/bakeset.py",
+        "if not isinstance(step_files, list) or not all(f in files for f in step_files):",
+        "if False:",
+        (f"{TOOLS_HOSTILE}::test_a_hostile_set_is_one_line_and_exit_2",),
+    ),
+    Mutant(
+        "export-writes-in-place",
+        "bake/export_glb.py",
+        "        write(tmp)\n",
+        "        write(path)\n",
+        (f"{TOOLS_HOSTILE}::test_a_failed_write_leaves_the_previous_file_and_no_partial_one",),
+    ),
+    Mutant(
+        "validate-images-unchecked",
+        "bake/validate_set.py",
+        '            read_exr(s.path(rel), "float map")',
+        "            pass",
+        (f"{TOOLS_HOSTILE}::test_an_image_bomb_is_refused_with_bounded_memory",),
+    ),
+    Mutant(
+        "dask-result-names-unconfined",
+        "bake/dask_executor.py",
+        "        if rel and (Path(rel).is_absolute()",
+        "        if False and (Path(rel).is_absolute()",
+        (f"{EXECUTORS}::test_a_result_file_named_outside_its_output_is_refused",),
     ),
 )
 
