@@ -48,6 +48,10 @@ def _checks(out: str) -> dict[str, str]:
     return {c["name"]: c["status"] for c in doc["checks"]}
 
 
+def _check(out: str, name: str) -> dict:
+    return next(c for c in json.loads(out)["checks"] if c["name"] == name)
+
+
 def test_inspect_reports_what_the_files_hold(baked_cabin, capsys):
     status, out = _run(capsys, "inspect", str(baked_cabin), "--json")
     assert status == 0
@@ -144,7 +148,7 @@ def test_validate_fails_a_usd_texture_that_is_not_there(baked_cabin, tmp_path, c
     status, out = _run(capsys, "validate", str(copy), "--json")
     checks = _checks(out)
     assert status == 2 and checks["hashes"] == "ok" and checks["usd"] == "FAIL", out
-    assert "not_there.png" in json.loads(out)["checks"][3]["detail"]
+    assert "not_there.png" in _check(out, "usd")["detail"]
 
 
 def test_validate_lists_a_usd_warning_and_still_passes(baked_cabin, tmp_path, capsys):
@@ -159,8 +163,8 @@ def test_validate_lists_a_usd_warning_and_still_passes(baked_cabin, tmp_path, ca
 
     _edit_usd(copy, unscaled_normal_map)
     status, out = _run(capsys, "validate", str(copy), "--json")
-    usd = json.loads(out)["checks"][3]
-    assert usd["name"] == "usd" and usd["status"] == "ok"
+    usd = _check(out, "usd")
+    assert usd["status"] == "ok"
     assert any("NormalMap" in w for w in usd["warnings"]), usd
     assert status == (2 if _checks(out)["gltf"] == "FAIL" else 0)
 
