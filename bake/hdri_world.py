@@ -124,13 +124,6 @@ def step_input_files(deps) -> list[Path]:
     return input_files(deps["markers"].data)
 
 
-def check(markers: dict) -> None:
-    """Read the HDRI once (missing, not 2:1, NaN or infinite: a BakeError naming it)."""
-    hdri = hdri_of(markers)
-    if hdri:
-        read_panorama(hdri["file"])
-
-
 @contextmanager
 def world_job(markers: dict) -> Iterator[dict | None]:
     """The world part of a render job: None for a physical sky; for an HDRI the image for

@@ -472,8 +472,8 @@ MUTANTS = (
     Mutant(
         "hdri-not-checked",
         "bake/steps/markers.py",
-        "    hdri_world.check(markers)",
-        "    pass",
+        "        read_panorama(record.world_hdri.file)",
+        "        pass",
         (HDRI_WORLD,),
     ),
     Mutant(

@@ -16,8 +16,8 @@ from pathlib import Path
 
 from runtime.contract import MarkersData
 
-from .. import hdri_world
 from ..blender import run_blender_script
+from ..ibl.cubemap import read_panorama
 from ..pipeline import StepContext, as_record
 
 NAME = "markers"
@@ -36,5 +36,6 @@ PROFILES = {"preview": Options(), "final": Options()}
 def run(ctx: StepContext, options: Options) -> MarkersData:
     markers = run_blender_script("read_markers", {"blend": str(ctx.blend)}, Path(ctx.blend))
     record = as_record(MarkersData, markers, ctx.blend, "markers")
-    hdri_world.check(markers)  # a bad world HDRI stops the bake before any Cycles work
+    if record.world_hdri is not None:  # a bad world HDRI stops the bake before any Cycles work
+        read_panorama(record.world_hdri.file)  # missing, not 2:1, NaN: one line naming it
     return record
