@@ -25,6 +25,7 @@ from .camera_path import FlyCamera
 from .contract import MarkersData, OceanData
 from .frame import SHADOW_MODES, Settings
 from .gpu_timers import PassTimers
+from .motion_scale import MotionScale, scaled_size
 from .panel import OceanControls, Panel, PanelActions, Stats
 from .renderer import Renderer
 from .scene import Scene, unknown_preset
@@ -59,6 +60,7 @@ class Viewer(mglw.WindowConfig):
     bakeset: BakedSet
     settings: Settings
     start_camera: str | None = None
+    moving_fps: float = 1.0 / MotionScale.target_s
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
@@ -79,6 +81,11 @@ class Viewer(mglw.WindowConfig):
         # panel waits one frame: ImGui hides a window in its first frame while it fits it.
         self.pending_shots: list[tuple[bool, int]] = []
         self.frame_index = 0
+        self.motion = MotionScale(target_s=1.0 / max(self.moving_fps, 1e-3))
+        self.last_view: np.ndarray | None = None  # None: the next frame is not "moving"
+        self.drawn_scale = 1.0
+        ocean = self.renderer.ocean
+        self.ocean_backend = ocean.backend_choice.describe() if ocean is not None else ""
 
     def _default_camera(self) -> FlyCamera:
         lo, hi = self.scene.bounds
@@ -88,21 +95,35 @@ class Viewer(mglw.WindowConfig):
 
     def _preset_camera(self, index: int) -> FlyCamera:
         self.panel.current_preset = index
+        self.last_view = None  # a jump to a preset is not motion: draw it at full size
         preset = self.scene.cameras[self.preset_names[index]]
         return FlyCamera.from_preset(preset, self.scene.camera_box)
 
     def on_render(self, time_s: float, frame_time: float) -> None:
         self._move(frame_time)
         w, h = self.wnd.buffer_size
-        self.renderer.resize((w, h))
-        frame = self.renderer.frame(self.fly.camera(w / max(h, 1)), time_s, self.settings)
+        camera = self.fly.camera(w / max(h, 1))
+        moving = self.last_view is not None and not np.array_equal(camera.view, self.last_view)
+        self.last_view = camera.view
+        scale = self.motion.update(moving, time.perf_counter(), frame_time)
+        if self.pending_shots:
+            scale = 1.0  # a screenshot is always of the full-size frame
+        # The HDR frame at the scaled size; the post pass fills the whole window from it.
+        self.renderer.resize(scaled_size((w, h), scale))
+        frame = self.renderer.frame(camera, time_s, self.settings)
         self.renderer.render(frame, self.wnd.fbo)
+        if scale != self.drawn_scale:
+            self.drawn_scale = scale
+            self.ctx.finish()  # logged once drawn: the tests time the refinement by it
+            log.info("render scale %.2f: %dx%d drawn", scale, *self.renderer.target.size)
         self._take_shots(with_panel=False)
         stats = Stats(
             frame_ms=1000.0 * sum(self.frame_times) / max(len(self.frame_times), 1),
             gpu_ms=self.timers.results(),
             size=(w, h),
             camera=self.preset_names[self.panel.current_preset] if self.preset_names else "",
+            render_scale=scale,
+            ocean_backend=self.ocean_backend,
         )
         self.wnd.fbo.use()
         with self.timers.scope("panel"):
@@ -226,7 +247,11 @@ def window_problem() -> str | None:
 
 
 def run_viewer(
-    bakeset: BakedSet, size: tuple[int, int], settings: Settings, camera: str | None
+    bakeset: BakedSet,
+    size: tuple[int, int],
+    settings: Settings,
+    camera: str | None,
+    moving_fps: float = 1.0 / MotionScale.target_s,
 ) -> int:
     problem = window_problem()
     if problem:
@@ -241,6 +266,7 @@ def run_viewer(
         raise unknown_preset(camera, names)
     Viewer.bakeset, Viewer.settings, Viewer.start_camera = bakeset, settings, camera
     Viewer.window_size = size
+    Viewer.moving_fps = moving_fps
     Viewer.log_level = logging.INFO if log.isEnabledFor(logging.DEBUG) else logging.WARNING
     t0 = time.perf_counter()
     mglw.run_window_config(Viewer, args=["--window", "glfw"])
