@@ -38,7 +38,8 @@ CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
 PRESET = "table"
 SIZE = (320, 180)
 # Measured on the preview bake of the cabin (README, "Export for other viewers"): mean FLIP
-# 0.396 between three.js and seacabin-view, 0.535 with no environment exported.
+# 0.364 between three.js and seacabin-view (0.396 before the lux/candela light units), 0.535
+# with no environment exported.
 FLIP_LIMIT = 0.45
 # Metal pixels (sRGB luminance): measured median 0.252 with the environment, 0.147 without
 # (the sun and lamps still light the kettle), 0.154 in seacabin-view (its probes hold the
