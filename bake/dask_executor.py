@@ -73,6 +73,9 @@ def _pack(path: Path) -> dict[str, tuple[str, bytes]]:
 def verified(files: dict[str, tuple[str, bytes]], where: Path, what: str) -> dict[str, bytes]:
     """The bytes of every file, each checked against the sha256 its worker reported."""
     for rel, (digest, data) in files.items():
+        # A name from another machine may point anywhere: only plain names inside `where`.
+        if rel and (Path(rel).is_absolute() or ".." in Path(rel).parts or "\0" in rel):
+            raise BakeError(where, f"{what}: the worker reported a file {rel!r} outside its output")
         if hashlib.sha256(data).hexdigest() != digest:
             raise BakeError(
                 where / rel if rel else where,
@@ -296,7 +299,14 @@ class DaskExecutor:
             logging.getLogger("distributed").setLevel(logging.WARNING)
         try:
             if scheduler.startswith(LOCAL_CLUSTER):
-                with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+                # worker-ttl off: a worker whose step holds the GIL for minutes (a busy machine
+                # made one miss its heartbeats for 7 minutes) is not restarted mid-step; a dead
+                # one is still seen at once, its nanny and its connection go with it.
+                config = {
+                    "distributed.scheduler.allowed-failures": 0,
+                    "distributed.scheduler.worker-ttl": None,
+                }
+                with dask.config.set(config):
                     self.cluster = LocalCluster(
                         n_workers=int(scheduler[len(LOCAL_CLUSTER) :]),
                         processes=True,
@@ -370,4 +380,6 @@ class DaskExecutor:
         self._running.clear()
         self.client.close()
         if self.cluster is not None:
+            if self.level > logging.DEBUG:  # a busy worker killed at the end costs the bake nothing
+                logging.getLogger("distributed").setLevel(logging.ERROR)
             self.cluster.close()

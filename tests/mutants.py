@@ -44,6 +44,11 @@ LIGHTMAP_PATHS = "tests/bake/test_lightmap_light_paths.py"
 CUBE_FACE = "tests/runtime/test_cube_face.py"
 LAMP_CUBES = "tests/bake/test_lamp_cubes.py"
 FIXTURE_ROOM = "tests/e2e/test_fixture_room_fidelity.py"
+DEBUG_VIEWS = "tests/runtime/test_debug_views.py"
+TEXTURE_UPLOAD = "tests/runtime/test_texture_upload.py"
+PANEL = "tests/runtime/test_panel.py"
+ORBIT = "tests/runtime/test_orbit_camera.py"
+FUZZ_RECORDS = "tests/fuzz/test_fuzz_records.py"
 CULLING = "tests/runtime/test_culling.py"
 FAST_PATHS = "tests/e2e/test_fast_paths.py"
 DEPTH_BOUNDS = "tests/runtime/test_shadow_depth_bounds.py"
@@ -58,6 +63,8 @@ GLTF_LIGHTS = "tests/bake/test_gltf_lights.py"
 CYCLES_PROGRESS = "tests/blender_scripts/test_cycles_progress.py"
 BAKE_LOG = "tests/bake/test_bake_log.py"
 SYSTEM_CHECK = "tests/test_system_check.py"
+TOOLS_HOSTILE = "tests/bake/test_hostile_sets_in_tools.py"
+EXECUTORS = "tests/bake/test_executors.py"
 DASK = "tests/bake/test_dask_executor.py"
 
 
@@ -167,8 +174,8 @@ MUTANTS = (
     Mutant(
         "ibl-energy-split-dropped",
         "runtime/shaders/ibl.glsl",
-        "vec3 diffuse = (1.0 - spec_albedo) * (1.0 - metallic) * base_color",
-        "vec3 diffuse = (1.0 - metallic) * base_color",
+        "    return (1.0 - spec_albedo) * (1.0 - metallic) * base_color;",
+        "    return (1.0 - metallic) * base_color;",
         (SHADING,),
     ),
     Mutant(
@@ -306,9 +313,9 @@ MUTANTS = (
     ),
     Mutant(
         "exr-decoded-before-size-check",
-        "runtime/image_files.py",
-        "        _check_size(path, what, w, h, 4 * c)",
-        "        pass",
+        "runtime/image_read.py",
+        "        if max_bytes is not None and w * h * 4 * c > max_bytes:",
+        "        if False:",
         (HOSTILE_IMAGES,),
     ),
     Mutant(
@@ -452,6 +459,139 @@ MUTANTS = (
         (LIGHTMAP_ATLAS,),
     ),
     Mutant(
+        "debug-base-color-not-srgb",
+        "runtime/shaders/post.glsl",
+        "if (u_output == 1) out_color = vec4(srgb_encode(hdr), 1.0);",
+        "if (u_output == 1) out_color = vec4(clamp(hdr, 0.0, 1.0), 1.0);",
+        (f"{DEBUG_VIEWS}::test_base_color_view_shows_the_texels",),
+    ),
+    Mutant(
+        "debug-base-color-without-factor",
+        "runtime/shaders/debug_channels.glsl",
+        "if (u_debug_channel == 1) return base;",
+        "if (u_debug_channel == 1) return texture(base_color_tex, v_uv).rgb;",
+        (f"{DEBUG_VIEWS}::test_base_color_view_shows_the_texels",),
+    ),
+    Mutant(
+        "debug-normal-without-normal-map",
+        "runtime/shaders/debug_channels.glsl",
+        "if (u_debug_channel == 2) return N * 0.5 + 0.5;",
+        "if (u_debug_channel == 2) return normalize(v_normal) * 0.5 + 0.5;",
+        (f"{DEBUG_VIEWS}::test_data_views_show_the_material_inputs",),
+    ),
+    Mutant(
+        "debug-roughness-shows-metallic",
+        "runtime/shaders/debug_channels.glsl",
+        "if (u_debug_channel == 3) return vec3(roughness);",
+        "if (u_debug_channel == 3) return vec3(metallic);",
+        (f"{DEBUG_VIEWS}::test_data_views_show_the_material_inputs",),
+    ),
+    Mutant(
+        "debug-lightmap-where-none",
+        "runtime/shaders/pbr.glsl",
+        "vec3 lm = u_has_lightmap ? texture(lightmap_tex, v_lightmap_uv).rgb : vec3(0.0);",
+        "vec3 lm = texture(lightmap_tex, v_lightmap_uv).rgb;",
+        (f"{DEBUG_VIEWS}::test_lightmap_view_shows_the_lightmap",),
+    ),
+    Mutant(
+        "debug-lamp-off-by-one",
+        "runtime/passes/pbr.py",
+        "view.lamp in (i, ALL_LAMPS)",
+        "view.lamp in (i + 1, ALL_LAMPS)",
+        (f"{DEBUG_VIEWS}::test_each_light_alone_is_the_references_term",),
+    ),
+    Mutant(
+        "debug-sun-never-gated",
+        "runtime/passes/pbr.py",
+        'p["u_sun_irradiance"] = tuple(self.scene.sun.irradiance * view.sun)',
+        'p["u_sun_irradiance"] = tuple(self.scene.sun.irradiance)',
+        (f"{DEBUG_VIEWS}::test_lights_sum_to_the_frame_sphere_bake",),
+    ),
+    Mutant(
+        "debug-emission-in-every-view",
+        "runtime/passes/pbr.py",
+        'p["u_emissive"] = tuple(np.asarray(m.emissive) * view.emissive)',
+        'p["u_emissive"] = tuple(m.emissive)',
+        (f"{DEBUG_VIEWS}::test_lights_sum_to_the_frame_cabin",),
+    ),
+    Mutant(
+        "sun-unshadowed",
+        "runtime/shaders/pbr.glsl",
+        "float sun_visibility = sun_shadow(v_world, Ng, dot(Ng, Ls));",
+        "float sun_visibility = 1.0;",
+        (f"{DEBUG_VIEWS}::test_sun_alone_is_zero_in_the_shadow",),
+    ),
+    Mutant(
+        "upload-gl-error-unchecked",
+        "runtime/gl.py",
+        '    err = ctx.error\n    if err != "GL_NO_ERROR":\n        texture.release()',
+        '    err = "GL_NO_ERROR"\n    if err != "GL_NO_ERROR":\n        texture.release()',
+        (TEXTURE_UPLOAD,),
+    ),
+    Mutant(
+        "upload-size-unchecked",
+        "runtime/gl.py",
+        "    if max(size) > limit:",
+        "    if False:",
+        (f"{TEXTURE_UPLOAD}::test_an_image_above_gl_max_texture_size_is_refused",),
+    ),
+    Mutant(
+        "panel-open-at-start",
+        "runtime/panel.py",
+        "self.visible = False  # Tab opens it",
+        "self.visible = True  # Tab opens it",
+        (f"{PANEL}::test_panel_is_closed_at_start",),
+    ),
+    Mutant(
+        "sky-without-a-key",
+        "runtime/key_bindings.py",
+        '    ("K", "sky", "sky"),\n',
+        "",
+        (f"{PANEL}::test_help_lists_the_scenes_presets_and_a_key_for_every_toggle",),
+    ),
+    Mutant(
+        "software-timings-called-gpu",
+        "runtime/panel.py",
+        '"finish": ("per pass, CPU wall-clock (software rasterizer)", "CPU total"),',
+        '"finish": ("per pass, GPU timer queries", "GPU total"),',
+        (f"{PANEL}::test_timings_say_what_clock_measured_them",),
+    ),
+    Mutant(
+        "orbit-circles-the-wrong-way",
+        "runtime/orbit_camera.py",
+        "self.yaw -= right / radius",
+        "self.yaw += right / radius",
+        (ORBIT,),
+    ),
+    Mutant(
+        "snapshot-no-read-only-fallback",
+        "bake/snapshot.py",
+        "    except PermissionError:",
+        "    except NotADirectoryError:",
+        (f"{SNAPSHOT}::test_a_read_only_source_folder_bakes_from_a_temporary_copy",),
+    ),
+    Mutant(
+        "snapshot-temporary-folder-kept",
+        "bake/snapshot.py",
+        "            shutil.rmtree(folder, ignore_errors=True)",
+        "            pass",
+        (f"{SNAPSHOT}::test_an_error_in_the_temporary_copy_names_the_source",),
+    ),
+    Mutant(
+        "codec-missing-key-as-keyerror",
+        "runtime/record_codec.py",
+        'raise _fail(where, f"{key}.{f.name}", "missing")',
+        "raise KeyError(f.name)",
+        (f"{FUZZ_RECORDS}::test_damaged_record_json_decodes_or_names_the_key",),
+    ),
+    Mutant(
+        "codec-tuple-length-unchecked",
+        "runtime/record_codec.py",
+        "        elif len(value) != len(args):",
+        "        elif len(value) < len(args):",
+        (f"{FUZZ_RECORDS}::test_damaged_record_json_decodes_or_names_the_key",),
+    ),
+    Mutant(
         "cull-negative-vertex",
         "runtime/culling.py",
         "corner = np.where(normals >= 0.0, hi, lo)",
@@ -545,8 +685,8 @@ MUTANTS = (
     Mutant(
         "hdri-not-checked",
         "bake/steps/markers.py",
-        "    hdri_world.check(markers)",
-        "    pass",
+        "        read_panorama(record.world_hdri.file)",
+        "        pass",
         (HDRI_WORLD,),
     ),
     Mutant(
@@ -628,6 +768,34 @@ MUTANTS = (
         "    task = replace(task, options=importlib.import_module(task.module)"
         '.PROFILES["preview"])\n',
         (f"{DASK}::test_two_workers_bake_the_local_files",),
+    ),
+    Mutant(
+        "step-table-shape-unchecked",
+        "runtime/bakeset.py",
+        "if not isinstance(step_files, list) or not all(f in files for f in step_files):",
+        "if False:",
+        (f"{TOOLS_HOSTILE}::test_a_hostile_set_is_one_line_and_exit_2",),
+    ),
+    Mutant(
+        "export-writes-in-place",
+        "bake/export_glb.py",
+        "        write(tmp)\n",
+        "        write(path)\n",
+        (f"{TOOLS_HOSTILE}::test_a_failed_write_leaves_the_previous_file_and_no_partial_one",),
+    ),
+    Mutant(
+        "validate-images-unchecked",
+        "bake/validate_set.py",
+        '            read_exr(s.path(rel), "float map")',
+        "            pass",
+        (f"{TOOLS_HOSTILE}::test_an_image_bomb_is_refused_with_bounded_memory",),
+    ),
+    Mutant(
+        "dask-result-names-unconfined",
+        "bake/dask_executor.py",
+        "        if rel and (Path(rel).is_absolute()",
+        "        if False and (Path(rel).is_absolute()",
+        (f"{EXECUTORS}::test_a_result_file_named_outside_its_output_is_refused",),
     ),
 )
 

@@ -120,6 +120,7 @@ def test_panel_writes_the_sliders_into_settings(gl_ctx, monkeypatch):
     fbo = gl_ctx.simple_framebuffer(size)
     settings = Settings()
     panel = Panel.offscreen(gl_ctx, size, settings, OceanControls(12.0, 1.0, 0.8), [])
+    panel.visible = True  # closed at start; Tab opens it
     real = panel_module.imgui.slider_float
     moves: dict[str, float] = {}
     labels: list[str] = []

@@ -24,6 +24,7 @@ import pytest
 
 from bake.pipeline import StepContext, StepResult
 from bake.steps import ocean as ocean_step
+from runtime.contract import MarkersData, SunMarker, encode
 from runtime.frame import Camera, Frame, Settings
 from runtime.gl import check_gl_error, create_headless_context
 from runtime.glsl import ProgramCache
@@ -88,7 +89,9 @@ class FakeBakeset:
 
 
 def bake_sea(out_dir: Path, sea: dict, options: ocean_step.Options) -> FakeBakeset:
-    markers = StepResult("markers", "k", out_dir, {}, {"sea": sea}, {})
+    sun = SunMarker("Sun", (0.0, 1.0, 0.0), (1.0, 1.0, 1.0), 1.0, 0.0)
+    data = encode(MarkersData(sun, (), None, None, (), ())) | {"sea": sea}
+    markers = StepResult("markers", "k", out_dir, {}, data, {})
     ctx = StepContext(
         blend=out_dir / "fake.blend", scene="fake", out_dir=out_dir, deps={"markers": markers}
     )
