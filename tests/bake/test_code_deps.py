@@ -4,9 +4,7 @@ whose outputs that file shapes (the others stay cached).
 
 Checked in a copy of the repository's code (no Blender, no GL: keys only). The expected sets
 are read off the code by hand: bake/formats/exr.py writes the sky and probe panoramas, the
-shadow map and the ocean spectrum, and the markers step checks an HDRI world with the module
-that writes its disc-free copy (bake/hdri_world.py); brdf.glsl is included by the LUT and
-prefilter shaders;
+shadow map and the ocean spectrum; brdf.glsl is included by the LUT and prefilter shaders;
 blender_scripts/markers.py is imported by the markers reader and the scene exporter."""
 
 from __future__ import annotations
@@ -46,11 +44,7 @@ def _changed_by(root: Path, rel: str, edit: str) -> set[str]:
 @pytest.mark.parametrize(
     "rel, edit, steps",
     [
-        (
-            "bake/formats/exr.py",
-            "\n# an edit\n",
-            {"markers", "shadow", "ocean", "sky", "probes", "lightmap"},
-        ),
+        ("bake/formats/exr.py", "\n# an edit\n", {"shadow", "ocean", "sky", "probes", "lightmap"}),
         ("runtime/shaders/brdf.glsl", "\n// an edit\n", {"brdf_lut", "ibl"}),
         ("blender_scripts/markers.py", "\n# an edit\n", {"markers", "scene"}),
         (
