@@ -172,7 +172,7 @@ def _env(args: argparse.Namespace) -> int:
     """Bake one panorama into an IBL set. Bad input raises BakeError."""
     from rich.progress import Progress
 
-    from runtime.gl import create_headless_context
+    from seacabin.runtime.gl import create_headless_context
 
     from .ibl import cubemap
     from .ibl.ibl_set import EnvOptions, write_ibl_set
@@ -221,7 +221,7 @@ def _brdf_lut_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _brdf_lut(args: argparse.Namespace) -> int:
-    from runtime.gl import create_headless_context
+    from seacabin.runtime.gl import create_headless_context
 
     from .ibl.brdf_lut import MAX_SAMPLES as LUT_MAX_SAMPLES
     from .ibl.brdf_lut import compute_brdf_lut, write_brdf_lut

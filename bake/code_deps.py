@@ -27,6 +27,7 @@ BLENDER_SCRIPTS = Path("blender_scripts")
 # Calls whose first argument names a script in blender_scripts/ that the step runs:
 # bake/blender.py runs it at once, bake/cycles_jobs.py's CyclesJob wherever an executor puts it.
 RUN_SCRIPT = ("run_blender_script", "CyclesJob")
+DISTRIBUTION = "seacabin"  # pyproject.toml maps seacabin.<folder> to <folder>/
 _GLSL_NAME = re.compile(r"[\w./-]+\.glsl")
 _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"', re.M)
 
@@ -115,7 +116,8 @@ def _module_files(
     name: str, root: Path, bare_dirs: list[Path], optional: bool = False
 ) -> list[Path]:
     """The in-repo files importing `name` runs: each package's __init__.py and the module."""
-    parts = name.split(".")
+    # Installed as seacabin.bake / seacabin.runtime, kept in the repository as bake/, runtime/.
+    parts = name.removeprefix(f"{DISTRIBUTION}.").split(".")
     for base in [*bare_dirs, root]:
         files = []
         for i in range(1, len(parts) + 1):

@@ -131,7 +131,7 @@ class _EventLog(logging.Handler):
 
 def _forward_logs(level: int) -> None:
     """Once per worker process: the bake's log goes to the client, not the worker's console."""
-    logger = logging.getLogger("bake")
+    logger = logging.getLogger(__package__)
     logger.setLevel(level)
     if not any(isinstance(h, _EventLog) for h in logger.handlers):
         logger.addHandler(_EventLog())
@@ -294,7 +294,7 @@ class DaskExecutor:
         from distributed import Client, LocalCluster
 
         self.cluster = None
-        self.level = logging.getLogger("bake").getEffectiveLevel()
+        self.level = logging.getLogger(__package__).getEffectiveLevel()
         if self.level > logging.DEBUG:  # the cluster's own start-up chatter only with -v
             logging.getLogger("distributed").setLevel(logging.WARNING)
         try:

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol
 
-from runtime.contract import encode
+from seacabin.runtime.contract import encode
 
 from .cycles_jobs import JobTiming, LocalCycles
 from .errors import BakeError

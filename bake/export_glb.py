@@ -37,10 +37,10 @@ from pathlib import Path
 
 import numpy as np
 
-from runtime.bakeset import BakedSet, BakedSetError
-from runtime.contract import LightmapData, SceneData, SkyData
-from runtime.gltf_model import GltfError, load_model
-from runtime.image_files import check_image_header, read_exr
+from seacabin.runtime.bakeset import BakedSet, BakedSetError
+from seacabin.runtime.contract import LightmapData, SceneData, SkyData
+from seacabin.runtime.gltf_model import GltfError, load_model
+from seacabin.runtime.image_files import check_image_header, read_exr
 
 from .errors import BakeError
 

@@ -35,14 +35,14 @@ import flip_evaluator
 import numpy as np
 from PIL import Image
 
-from runtime.bakeset import BakedSet, BakedSetError, sha256_file
-from runtime.contract import MarkersData
-from runtime.frame import Settings
-from runtime.gl import create_headless_context
-from runtime.headless import OffscreenOutput, render_image
-from runtime.image_read import ImageReadError, read_float_image
-from runtime.renderer import Renderer, camera_from_preset
-from runtime.scene import Scene
+from seacabin.runtime.bakeset import BakedSet, BakedSetError, sha256_file
+from seacabin.runtime.contract import MarkersData
+from seacabin.runtime.frame import Settings
+from seacabin.runtime.gl import create_headless_context
+from seacabin.runtime.headless import OffscreenOutput, render_image
+from seacabin.runtime.image_read import ImageReadError, read_float_image
+from seacabin.runtime.renderer import Renderer, camera_from_preset
+from seacabin.runtime.scene import Scene
 
 from .blender import SCRIPTS, run_blender_script
 from .errors import BakeError

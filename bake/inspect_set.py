@@ -13,8 +13,8 @@ import math
 import sys
 from pathlib import Path
 
-from runtime.bakeset import BakedSet, BakedSetError
-from runtime.contract import (
+from seacabin.runtime.bakeset import BakedSet, BakedSetError
+from seacabin.runtime.contract import (
     IblData,
     LightmapData,
     MarkersData,
@@ -24,7 +24,7 @@ from runtime.contract import (
     ShadowData,
     SkyData,
 )
-from runtime.gltf_model import LUMENS_PER_WATT, GltfError, load_model
+from seacabin.runtime.gltf_model import LUMENS_PER_WATT, GltfError, load_model
 
 from .errors import BakeError
 

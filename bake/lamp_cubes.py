@@ -18,10 +18,10 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
-from runtime.gl import check_gl_error, create_headless_context
-from runtime.glsl import ProgramCache
-from runtime.gltf_model import Model
-from runtime.mathutil import gl_bytes, look_at, perspective
+from seacabin.runtime.gl import check_gl_error, create_headless_context
+from seacabin.runtime.glsl import ProgramCache
+from seacabin.runtime.gltf_model import Model
+from seacabin.runtime.mathutil import gl_bytes, look_at, perspective
 
 EMPTY = 1.0e4  # metres: "no caster in this direction"
 NEAR = 0.002  # metres; a lamp's own bulb may be a few millimetres away

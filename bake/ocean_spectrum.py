@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from runtime.contract import DEFAULT_WIND_SPEED
+from seacabin.runtime.contract import DEFAULT_WIND_SPEED
 
 GRAVITY = 9.81  # m/s^2
 PHILLIPS_ALPHA = 0.0081  # Phillips' equilibrium-range constant (Phillips 1958)

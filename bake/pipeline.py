@@ -37,8 +37,8 @@ from pathlib import Path
 from types import ModuleType
 from typing import TypeVar
 
-from runtime.bakeset import sha256_file
-from runtime.contract import SCHEMA_VERSION, BakedSetError, decode
+from seacabin.runtime.bakeset import sha256_file
+from seacabin.runtime.contract import SCHEMA_VERSION, BakedSetError, decode
 
 from . import step_cache
 from .code_deps import REPO, step_sources
@@ -106,7 +106,7 @@ def _sha256_json(obj) -> str:
 
 
 def load_step(name: str) -> ModuleType:
-    return importlib.import_module(f"bake.steps.{name}")
+    return importlib.import_module(f"seacabin.bake.steps.{name}")
 
 
 @cache

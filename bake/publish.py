@@ -30,7 +30,7 @@ from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from runtime.bakeset import sha256_file
+from seacabin.runtime.bakeset import sha256_file
 
 from .errors import BakeError
 

@@ -15,7 +15,7 @@ import logging
 import re
 from pathlib import Path, PurePosixPath
 
-from runtime.bakeset import sha256_file
+from seacabin.runtime.bakeset import sha256_file
 
 log = logging.getLogger(__name__)
 

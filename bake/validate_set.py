@@ -19,9 +19,9 @@ import sys
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from runtime.bakeset import BakedSet, BakedSetError
-from runtime.contract import SceneData, UsdData
-from runtime.gltf_model import GltfError, load_model
+from seacabin.runtime.bakeset import BakedSet, BakedSetError
+from seacabin.runtime.contract import SceneData, UsdData
+from seacabin.runtime.gltf_model import GltfError, load_model
 
 from . import gltf_validator
 
@@ -39,7 +39,7 @@ class Check:
 def _images(s: BakedSet) -> Check:
     """Every image of the set read as the viewer reads it, one at a time: sizes from the
     header within its caps before decoding, float maps finite (runtime/image_files.py)."""
-    from runtime.image_files import check_image_header, read_exr
+    from seacabin.runtime.image_files import check_image_header, read_exr
 
     pngs = [rel for rel in s.manifest["files"] if rel.endswith(".png")]
     exrs = [rel for rel in s.manifest["files"] if rel.endswith(".exr")]

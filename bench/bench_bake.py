@@ -44,7 +44,7 @@ BASELINE_COMMIT = "701b05e"
 CHILD = r"""
 import json, logging, resource, sys, time
 from pathlib import Path
-import bake.pipeline as pipeline
+import seacabin.bake.pipeline as pipeline
 
 logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
 

@@ -11,11 +11,11 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from bake.pipeline import bake
-from runtime.bakeset import BakedSet
-from runtime.frame import Settings
-from runtime.headless import open_view
-from runtime.renderer import camera_from_preset
+from seacabin.bake.pipeline import bake
+from seacabin.runtime.bakeset import BakedSet
+from seacabin.runtime.frame import Settings
+from seacabin.runtime.headless import open_view
+from seacabin.runtime.renderer import camera_from_preset
 
 BLEND = Path(__file__).resolve().parent.parent / "assets_src" / "cabin.blend"
 SIZE = (1280, 720)

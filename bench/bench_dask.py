@@ -19,8 +19,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from bake import pipeline
-from bake.pipeline import bake
+from seacabin.bake import pipeline
+from seacabin.bake.pipeline import bake
 
 # SEACABIN_BENCH_DASK_BLEND=other.blend times another scene (a quicker one on a busy machine).
 BLEND = Path(

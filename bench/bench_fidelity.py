@@ -12,7 +12,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from bake.fidelity import run_fidelity
+from seacabin.bake.fidelity import run_fidelity
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "out" / "fidelity"
@@ -37,7 +37,7 @@ def run() -> list[dict]:
     given = os.environ.get("SEACABIN_BENCH_BAKED")
     if given:
         return _rows(Path(given))
-    from bake.pipeline import bake
+    from seacabin.bake.pipeline import bake
 
     with tempfile.TemporaryDirectory(prefix="seacabin-fidelity-") as tmp:
         bake(ROOT / "assets_src" / "cabin.blend", Path(tmp), profile="preview")

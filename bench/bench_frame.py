@@ -74,6 +74,7 @@ def _old_baked(tree: Path) -> Path:
     root = CACHE / f"baked-{OLD_COMMIT}-preview"
     if not (root / "cabin" / "manifest.json").is_file():
         log.warning("baking the cabin with commit %s once into %s (minutes)", OLD_COMMIT, root)
+        # The old commit's own pipeline, by its own import name (before the seacabin.* names).
         cmd = [sys.executable, "-m", "bake.cli", str(tree / "assets_src" / "cabin.blend")]
         cmd += ["--profile", "preview", "--out", str(root)]
         subprocess.run(cmd, check=True, cwd=tree, env=_env(tree), capture_output=True)
@@ -81,7 +82,9 @@ def _old_baked(tree: Path) -> Path:
 
 
 def _render(tree: Path, baked: Path, out: Path, variants: str) -> dict:
+    package = "seacabin.runtime" if tree == ROOT else "runtime"  # the old commit's own name
     cmd = [sys.executable, str(ROOT / "bench" / "frame_worker.py"), "--baked", str(baked)]
+    cmd += ["--package", package]
     cmd += ["--out", str(out), "--size", SIZE, "--frames", str(FRAMES), "--variants", variants]
     proc = subprocess.run(cmd, cwd=tree, env=_env(tree), capture_output=True, text=True)
     if proc.returncode:

@@ -101,16 +101,16 @@ def _ours(pano: Path, out: Path) -> tuple[float, float]:
 
 def _env_command(pano: Path, out: Path) -> tuple[float, float]:
     """`seacabin-bake env` end to end: panorama -> cubemap, specular, irradiance, SH9 files."""
-    cmd = [sys.executable, "-m", "bake.cli", "env", str(pano), "--out", str(out)]
+    cmd = [sys.executable, "-m", "seacabin.bake.cli", "env", str(pano), "--out", str(out)]
     return _timed(cmd + ["--size", str(SIZE), "--samples", str(SAMPLES)], cwd=ROOT)
 
 
 def ours_main(pano: Path, out: Path) -> None:
     """The timed process: panorama -> cube -> prefiltered mips -> KTX2 (float32)."""
-    from bake.formats.ktx2 import write_ktx2
-    from bake.ibl import cubemap
-    from bake.ibl.prefilter import PrefilterOptions, prefilter_specular
-    from runtime.gl import create_headless_context
+    from seacabin.bake.formats.ktx2 import write_ktx2
+    from seacabin.bake.ibl import cubemap
+    from seacabin.bake.ibl.prefilter import PrefilterOptions, prefilter_specular
+    from seacabin.runtime.gl import create_headless_context
 
     faces = cubemap.equirect_to_cube(cubemap.read_panorama(pano), SIZE)
     ctx = create_headless_context()
@@ -120,7 +120,7 @@ def ours_main(pano: Path, out: Path) -> None:
 
 def ggx_reference(faces: np.ndarray, normals: np.ndarray, roughness: float) -> np.ndarray:
     """sum L D(h) (n.l)+ dw / sum D(h) (n.l)+ dw over every texel, n = v (float32 weights)."""
-    from bake.ibl import cubemap
+    from seacabin.bake.ibl import cubemap
 
     n = faces.shape[1]
     dirs = cubemap.face_directions(n).reshape(-1, 3).astype(np.float32)
@@ -140,7 +140,7 @@ def ggx_reference(faces: np.ndarray, normals: np.ndarray, roughness: float) -> n
 
 
 def _picks(seed: int = 1) -> list[tuple]:
-    from bake.ibl import cubemap
+    from seacabin.bake.ibl import cubemap
 
     rng = np.random.default_rng(seed)
     picks = []
@@ -162,8 +162,8 @@ def _errors(levels: list[np.ndarray], refs: list[np.ndarray], picks) -> list[np.
 
 
 def run() -> list[dict]:
-    from bake.formats.ktx2 import read_ktx2
-    from bake.ibl import cubemap
+    from seacabin.bake.formats.ktx2 import read_ktx2
+    from seacabin.bake.ibl import cubemap
 
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)

@@ -16,12 +16,12 @@ import tempfile
 import time
 from pathlib import Path
 
-from bake.pipeline import bake
-from runtime.bakeset import BakedSet
-from runtime.frame import Settings
-from runtime.gl import check_gl_error
-from runtime.headless import OffscreenOutput, open_view
-from runtime.renderer import Renderer, camera_from_preset
+from seacabin.bake.pipeline import bake
+from seacabin.runtime.bakeset import BakedSet
+from seacabin.runtime.frame import Settings
+from seacabin.runtime.gl import check_gl_error
+from seacabin.runtime.headless import OffscreenOutput, open_view
+from seacabin.runtime.renderer import Renderer, camera_from_preset
 
 ROOT = Path(__file__).resolve().parent.parent
 CABIN = ROOT / "assets_src" / "cabin.blend"

@@ -14,14 +14,14 @@ from pathlib import Path
 
 import numpy as np
 
-from bake import ocean_spectrum as osp
-from runtime.frame import Frame, Settings
-from runtime.gl import check_gl_error, create_headless_context
-from runtime.glsl import ProgramCache
-from runtime.ocean import OceanSpectrum
-from runtime.ocean.fft_cpu import fields_at
-from runtime.ocean.fft_gpu import GpuOceanFFT
-from runtime.passes.ocean import OceanPass
+from seacabin.bake import ocean_spectrum as osp
+from seacabin.runtime.frame import Frame, Settings
+from seacabin.runtime.gl import check_gl_error, create_headless_context
+from seacabin.runtime.glsl import ProgramCache
+from seacabin.runtime.ocean import OceanSpectrum
+from seacabin.runtime.ocean.fft_cpu import fields_at
+from seacabin.runtime.ocean.fft_gpu import GpuOceanFFT
+from seacabin.runtime.passes.ocean import OceanPass
 from tests.runtime.test_ocean_pass import horizon_camera, synthetic_scene, target
 
 REPEATS = 3

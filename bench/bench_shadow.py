@@ -15,15 +15,15 @@ from pathlib import Path
 
 import numpy as np
 
-from bake.pipeline import StepContext, StepResult
-from bake.steps import shadow
-from runtime.bakeset import BakedSet
-from runtime.frame import Camera, Settings
-from runtime.gl import create_headless_context
-from runtime.headless import open_view
-from runtime.mathutil import look_at, perspective
-from runtime.renderer import Renderer, camera_from_preset
-from runtime.scene import Scene
+from seacabin.bake.pipeline import StepContext, StepResult
+from seacabin.bake.steps import shadow
+from seacabin.runtime.bakeset import BakedSet
+from seacabin.runtime.frame import Camera, Settings
+from seacabin.runtime.gl import create_headless_context
+from seacabin.runtime.headless import open_view
+from seacabin.runtime.mathutil import look_at, perspective
+from seacabin.runtime.renderer import Renderer, camera_from_preset
+from seacabin.runtime.scene import Scene
 
 ROOT = Path(__file__).resolve().parent.parent
 CABIN = Path(os.environ.get("SEACABIN_BENCH_BAKED", ROOT / "baked" / "cabin"))

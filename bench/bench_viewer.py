@@ -18,11 +18,11 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from runtime.bakeset import BakedSet
-from runtime.frame import Settings
-from runtime.gpu_timers import PassTimers
-from runtime.headless import open_view
-from runtime.renderer import camera_from_preset
+from seacabin.runtime.bakeset import BakedSet
+from seacabin.runtime.frame import Settings
+from seacabin.runtime.gpu_timers import PassTimers
+from seacabin.runtime.headless import open_view
+from seacabin.runtime.renderer import camera_from_preset
 
 log = logging.getLogger(__name__)
 
@@ -35,7 +35,7 @@ def _baked_scene(tmp: Path) -> Path:
     given = os.environ.get("SEACABIN_BENCH_BAKED")
     if given:
         return Path(given)
-    from bake.pipeline import bake
+    from seacabin.bake.pipeline import bake
 
     blend = ROOT / "assets_src" / "cabin.blend"
     if not blend.is_file():

@@ -12,6 +12,7 @@ Prints one JSON object: {preset: {"cpu_s": [...], "wall_s": [...], "png": path}}
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import sys
 import time
@@ -19,12 +20,11 @@ from pathlib import Path
 
 from PIL import Image
 
-from runtime.bakeset import BakedSet
-from runtime.frame import Settings
-from runtime.gl import create_headless_context
-from runtime.headless import OffscreenOutput, render_image
-from runtime.renderer import Renderer, camera_from_preset
-from runtime.scene import Scene
+
+def _runtime(package: str, module: str):
+    """A runtime module by the tree's own import name: `runtime` at commits from before the
+    distribution's seacabin.* names, `seacabin.runtime` after."""
+    return importlib.import_module(f"{package}.{module}")
 
 
 def main(argv: list[str]) -> int:
@@ -34,7 +34,16 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--size", default="1280x720")
     ap.add_argument("--frames", type=int, default=1)
     ap.add_argument("--variants", default="default", help="comma list: default, unoptimized")
+    ap.add_argument("--package", default="seacabin.runtime", help="the runtime's import name")
     args = ap.parse_args(argv)
+    BakedSet = _runtime(args.package, "bakeset").BakedSet
+    Settings = _runtime(args.package, "frame").Settings
+    create_headless_context = _runtime(args.package, "gl").create_headless_context
+    headless = _runtime(args.package, "headless")
+    OffscreenOutput, render_image = headless.OffscreenOutput, headless.render_image
+    renderer_module = _runtime(args.package, "renderer")
+    Renderer, camera_from_preset = renderer_module.Renderer, renderer_module.camera_from_preset
+    Scene = _runtime(args.package, "scene").Scene
     size = tuple(int(v) for v in args.size.split("x"))
     ctx = create_headless_context()
     scene = Scene(ctx, BakedSet(args.baked))

@@ -29,7 +29,7 @@ def module_ctx():
     moderngl issues every call on whichever context is current, so a fixture that creates GL
     objects on it must make it current first (`module_ctx.__enter__()`); creating it does.
     """
-    from runtime.gl import create_headless_context
+    from seacabin.runtime.gl import create_headless_context
 
     ctx = create_headless_context()
     ctx.sentinel_fbo = ctx.simple_framebuffer((4, 4))  # bound between tests
@@ -73,7 +73,7 @@ def baked_test_scene(test_blend, tmp_path_factory) -> Path:
     """The test scene baked with the preview profile; returns baked/<scene>/.
 
     SEACABIN_TEST_SCENE=DIR/test reuses a baked set instead (quick local iterations)."""
-    from bake.pipeline import bake
+    from seacabin.bake.pipeline import bake
 
     if os.environ.get("SEACABIN_TEST_SCENE"):
         return Path(os.environ["SEACABIN_TEST_SCENE"])
@@ -90,7 +90,7 @@ def baked_cabin(tmp_path_factory) -> Path:
     """
     import os
 
-    from bake.pipeline import bake
+    from seacabin.bake.pipeline import bake
 
     if os.environ.get("SEACABIN_TEST_CABIN"):
         return Path(os.environ["SEACABIN_TEST_CABIN"])

@@ -11,7 +11,7 @@ import os
 
 import pytest
 
-from bake.gltf_validator import INSTALL, available, modules_dir, problems, validate  # noqa: F401
+from seacabin.bake.gltf_validator import INSTALL, available, modules_dir, problems, validate  # noqa: F401
 
 
 def require_validator() -> None:

@@ -30,9 +30,9 @@ from pathlib import Path
 
 import numpy as np
 
-from bake.errors import BakeError
-from runtime import ibl_textures
-from runtime.ibl_textures import FORMATS, HEADER, IDENTIFIER, LEVEL, Ktx2Image
+from seacabin.bake.errors import BakeError
+from seacabin.runtime import ibl_textures
+from seacabin.runtime.ibl_textures import FORMATS, HEADER, IDENTIFIER, LEVEL, Ktx2Image
 
 __all__ = ["Ktx2Image", "VK_FORMATS", "VK_FORMAT_NAMES", "read_ktx2", "write_ktx2"]
 

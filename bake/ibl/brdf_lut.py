@@ -14,9 +14,9 @@ from pathlib import Path
 import moderngl
 import numpy as np
 
-from bake.formats.ktx2 import write_ktx2
-from runtime.gl import check_gl_error
-from runtime.glsl import ProgramCache
+from seacabin.bake.formats.ktx2 import write_ktx2
+from seacabin.runtime.gl import check_gl_error
+from seacabin.runtime.glsl import ProgramCache
 
 SHADER = "ibl_brdf_lut.glsl"
 MAX_SAMPLES = 65535  # llvmpipe ends any shader loop after 65535 iterations

@@ -23,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from bake.errors import BakeError
-from runtime.image_read import ImageReadError, read_float_image
+from seacabin.bake.errors import BakeError
+from seacabin.runtime.image_read import ImageReadError, read_float_image
 
 log = logging.getLogger(__name__)
 

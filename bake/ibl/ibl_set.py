@@ -18,9 +18,9 @@ from pathlib import Path
 import moderngl
 import numpy as np
 
-from bake.formats.ktx2 import write_ktx2
-from bake.ibl import cubemap, sh9
-from bake.ibl.prefilter import PrefilterOptions, prefilter_specular
+from seacabin.bake.formats.ktx2 import write_ktx2
+from seacabin.bake.ibl import cubemap, sh9
+from seacabin.bake.ibl.prefilter import PrefilterOptions, prefilter_specular
 
 log = logging.getLogger(__name__)
 

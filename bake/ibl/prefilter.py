@@ -43,9 +43,9 @@ from dataclasses import dataclass
 import moderngl
 import numpy as np
 
-from bake.ibl import cubemap
-from runtime.gl import check_gl_error
-from runtime.glsl import ProgramCache
+from seacabin.bake.ibl import cubemap
+from seacabin.runtime.gl import check_gl_error
+from seacabin.runtime.glsl import ProgramCache
 
 log = logging.getLogger(__name__)
 

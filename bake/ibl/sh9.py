@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from bake.ibl import cubemap
+from seacabin.bake.ibl import cubemap
 
 SH_NAMES = ("L00", "L1-1", "L10", "L11", "L2-2", "L2-1", "L20", "L21", "L22")
 # A_l / pi for the nine coefficients: the clamped cosine's band factors over pi.

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from bake.ibl import brdf_lut
-from bake.pipeline import StepContext
-from runtime.contract import BrdfLutData
+from seacabin.bake.ibl import brdf_lut
+from seacabin.bake.pipeline import StepContext
+from seacabin.runtime.contract import BrdfLutData
 
 NAME = "brdf_lut"
 DEPENDS: tuple[str, ...] = ()
@@ -29,7 +29,7 @@ PROFILES = {"preview": Options(), "final": Options(samples=4096)}
 
 
 def run(ctx: StepContext, options: Options) -> BrdfLutData:
-    from runtime.gl import create_headless_context
+    from seacabin.runtime.gl import create_headless_context
 
     gl = create_headless_context()
     try:

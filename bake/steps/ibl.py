@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from runtime.contract import IblData, IblEnvironment, IblProbe, IblSky, ProbesData, SkyData
+from seacabin.runtime.contract import IblData, IblEnvironment, IblProbe, IblSky, ProbesData, SkyData
 
 from ..formats.ktx2 import write_ktx2
 from ..ibl import cubemap, ibl_set
@@ -48,7 +48,7 @@ def _env(gl, pano_path: Path, out_dir: Path, options: Options, progress) -> IblE
 
 
 def run(ctx: StepContext, options: Options) -> IblData:
-    from runtime.gl import create_headless_context
+    from seacabin.runtime.gl import create_headless_context
 
     sky_result = ctx.deps["sky"]
     sky_data = sky_result.read(SkyData)

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 import pyoidn
 
-from runtime.contract import LightmapData, NoLightmapData, SceneData, SkyData
+from seacabin.runtime.contract import LightmapData, NoLightmapData, SceneData, SkyData
 
 from .. import hdri_world
 from ..cycles_jobs import CyclesJob, file_ref

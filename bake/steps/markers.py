@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from runtime.contract import MarkersData
+from seacabin.runtime.contract import MarkersData
 
 from ..blender import run_blender_script
 from ..ibl.cubemap import read_panorama

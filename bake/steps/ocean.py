@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from runtime.contract import MarkersData, NoOceanData, OceanCascade, OceanData, SeaMarker
+from seacabin.runtime.contract import MarkersData, NoOceanData, OceanCascade, OceanData, SeaMarker
 
 from .. import ocean_spectrum as spectrum
 from ..errors import BakeError

@@ -21,7 +21,7 @@ import re
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from runtime.contract import MarkersData, ProbePanorama, ProbesData
+from seacabin.runtime.contract import MarkersData, ProbePanorama, ProbesData
 
 from .. import hdri_world
 from ..cycles_jobs import CyclesJob, file_ref

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from runtime.contract import LightmapAtlas, MaterialFiles, SceneData
+from seacabin.runtime.contract import LightmapAtlas, MaterialFiles, SceneData
 
 from ..arm import write_arm_png, write_normal_png, write_srgb_png
 from ..blender import run_blender_script

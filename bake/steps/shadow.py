@@ -28,11 +28,18 @@ from pathlib import Path
 import moderngl
 import numpy as np
 
-from runtime.contract import Box, LampShadow, MarkersData, SceneData, ShadowBias, ShadowData
-from runtime.gl import check_gl_error, create_headless_context
-from runtime.glsl import ProgramCache
-from runtime.gltf_model import GltfError, Model, load_model
-from runtime.mathutil import gl_bytes, orthographic
+from seacabin.runtime.contract import (
+    Box,
+    LampShadow,
+    MarkersData,
+    SceneData,
+    ShadowBias,
+    ShadowData,
+)
+from seacabin.runtime.gl import check_gl_error, create_headless_context
+from seacabin.runtime.glsl import ProgramCache
+from seacabin.runtime.gltf_model import GltfError, Model, load_model
+from seacabin.runtime.mathutil import gl_bytes, orthographic
 
 from ..errors import BakeError
 from ..formats.exr import write_exr

@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from runtime.contract import Box, MarkersData, SeaMarker, SeaPlane, SkyData, SunMarker
+from seacabin.runtime.contract import Box, MarkersData, SeaMarker, SeaPlane, SkyData, SunMarker
 
 from .. import hdri_world
 from ..blender import run_blender_script

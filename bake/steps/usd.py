@@ -36,9 +36,9 @@ from pathlib import Path
 import numpy as np
 from pxr import Gf, Sdf, Tf, Usd, UsdGeom, UsdLux, UsdShade, UsdValidation, Vt
 
-from runtime import gltf_model
-from runtime.contract import MarkersData, SceneData, UsdData
-from runtime.gltf_model import CameraNode, GltfError, Light, Material, TextureRef
+from seacabin.runtime import gltf_model
+from seacabin.runtime.contract import MarkersData, SceneData, UsdData
+from seacabin.runtime.gltf_model import CameraNode, GltfError, Light, Material, TextureRef
 
 from ..errors import BakeError
 from ..pipeline import StepContext

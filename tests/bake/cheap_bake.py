@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from bake import pipeline
+from seacabin.bake import pipeline
 
 CHEAP_STEPS = ("copy_blend", "summary")
 
@@ -30,7 +30,7 @@ def cheap_bake(blend: Path, root: Path, **kw) -> pipeline.BakeReport:
 
 
 def main(argv: list[str]) -> int:
-    from bake import cli
+    from seacabin.bake import cli
 
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(pipeline, "step_names", lambda: CHEAP_STEPS)

@@ -10,9 +10,9 @@ from dataclasses import replace
 
 import pytest
 
-from bake import cli, pipeline
-from bake.steps import probes as probes_step
-from bake.steps import sky as sky_step
+from seacabin.bake import cli, pipeline
+from seacabin.bake.steps import probes as probes_step
+from seacabin.bake.steps import sky as sky_step
 
 STEPS = ("markers", "sky", "probes")
 

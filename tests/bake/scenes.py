@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from bake import pipeline
+from seacabin.bake import pipeline
 
 ROOT = Path(__file__).resolve().parents[2]
 FIXTURES = ROOT / "tests" / "fixtures"

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from bake.arm import pack_arm, read_png, write_arm_png, write_normal_png, write_srgb_png
+from seacabin.bake.arm import pack_arm, read_png, write_arm_png, write_normal_png, write_srgb_png
 
 
 def _marked(corner: tuple[int, int], value: float) -> np.ndarray:

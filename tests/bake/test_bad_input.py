@@ -17,7 +17,7 @@ import time
 
 import pytest
 
-from bake.errors import BakeError
+from seacabin.bake.errors import BakeError
 from tests.bake.scenes import ROOT, assert_matches_manifest, bake, build_blend, snapshot
 
 pytestmark = pytest.mark.slow
@@ -36,7 +36,7 @@ def _cli_command(blend, baked) -> list[str]:
     return [
         sys.executable,
         "-m",
-        "bake.cli",
+        "seacabin.bake.cli",
         str(blend),
         "--out",
         str(baked),

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from bake.console import PLAIN_PROGRESS_SECONDS, StepProgress
+from seacabin.bake.console import PLAIN_PROGRESS_SECONDS, StepProgress
 
 ROOT = Path(__file__).resolve().parents[2]
 LONG = "x" * 150  # a folder name longer than any terminal: the log must not wrap it

@@ -16,7 +16,7 @@ ROOT = Path(__file__).resolve().parents[2]
 PARENT = """
 import sys
 from pathlib import Path
-import bake.blender as blender
+import seacabin.bake.blender as blender
 blender.SCRIPTS = Path(sys.argv[1])
 blender.run_blender_script("sleepy", {}, Path("x.blend"))
 """
@@ -84,7 +84,7 @@ Path(job["result"]).write_text("{}")
 def test_progress_reaches_the_parent_while_the_child_runs(tmp_path, monkeypatch, caplog):
     import logging
 
-    import bake.blender as blender
+    import seacabin.bake.blender as blender
 
     (tmp_path / "waiting.py").write_text(WAITING)
     monkeypatch.setattr(blender, "SCRIPTS", tmp_path)
@@ -94,7 +94,7 @@ def test_progress_reaches_the_parent_while_the_child_runs(tmp_path, monkeypatch,
         seen.append(fraction)
         (tmp_path / "go").touch()
 
-    with caplog.at_level(logging.INFO, logger="bake.blender"):
+    with caplog.at_level(logging.INFO, logger="seacabin.bake.blender"):
         assert blender.run_blender_script("waiting", {}, Path("x.blend"), 60, progress) == {}
     assert seen == [0.5, 1.0]
     assert [r.getMessage() for r in caplog.records] == ["half way"]

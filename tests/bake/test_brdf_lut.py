@@ -11,12 +11,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bake.formats.ktx2 import read_ktx2
-from bake.ibl.brdf_lut import compute_brdf_lut, write_brdf_lut
-from bake.pipeline import StepContext
-from bake.steps import brdf_lut as step
-from runtime.gl import create_headless_context
-from runtime.ibl_textures import load_lut
+from seacabin.bake.formats.ktx2 import read_ktx2
+from seacabin.bake.ibl.brdf_lut import compute_brdf_lut, write_brdf_lut
+from seacabin.bake.pipeline import StepContext
+from seacabin.bake.steps import brdf_lut as step
+from seacabin.runtime.gl import create_headless_context
+from seacabin.runtime.ibl_textures import load_lut
 from tests.bake.test_cubemap import eval_ibl
 
 

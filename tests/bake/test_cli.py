@@ -19,8 +19,8 @@ from pathlib import Path
 
 import pytest
 
-from bake import cli, pipeline
-from bake.cli import COMMANDS, Command, command_parser, main, parse_args
+from seacabin.bake import cli, pipeline
+from seacabin.bake.cli import COMMANDS, Command, command_parser, main, parse_args
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -110,7 +110,7 @@ def test_a_folder_given_as_the_blend_is_named(tmp_path):
     folder = tmp_path / "cabin"
     folder.mkdir()
     (folder / "manifest.json").write_text("{}")
-    cmd = [sys.executable, "-m", "bake.cli", str(folder), "--out", str(tmp_path / "baked")]
+    cmd = [sys.executable, "-m", "seacabin.bake.cli", str(folder), "--out", str(tmp_path / "baked")]
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import pytest
 
-from bake.code_deps import step_sources
-from bake.pipeline import STEP_NAMES, code_hash
+from seacabin.bake.code_deps import step_sources
+from seacabin.bake.pipeline import STEP_NAMES, code_hash
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -13,8 +13,8 @@ import json
 import pygltflib
 import pytest
 
-from bake import cli, pipeline
-from bake.errors import BakeError
+from seacabin.bake import cli, pipeline
+from seacabin.bake.errors import BakeError
 from tests.bake.scenes import bake, build_blend, snapshot
 
 pytestmark = pytest.mark.slow

@@ -7,10 +7,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bake.ibl import cubemap
-from runtime.gl import create_headless_context
-from runtime.glsl import ProgramCache
-from runtime.ibl_textures import upload_cube_levels
+from seacabin.bake.ibl import cubemap
+from seacabin.runtime.gl import create_headless_context
+from seacabin.runtime.glsl import ProgramCache
+from seacabin.runtime.ibl_textures import upload_cube_levels
 
 # GL 4.5 table 8.19: face -> (major axis index, major sign, sc = (axis, sign), tc = (axis, sign))
 GL_TABLE = {

@@ -20,8 +20,8 @@ import dask
 import pytest
 from distributed import Client, LocalCluster
 
-from bake import cli, pipeline
-from bake.dask_executor import CYCLES_PREFIX, STEP_PREFIX
+from seacabin.bake import cli, pipeline
+from seacabin.bake.dask_executor import CYCLES_PREFIX, STEP_PREFIX
 
 from .dask_cli_bake import STEPS, small_renders
 from .dask_hooks import CorruptResultOnce, KillWorkerOnce

@@ -19,12 +19,12 @@ import numpy as np
 import OpenImageIO as oiio
 import pytest
 
-from bake.errors import BakeError
-from bake.pipeline import StepContext, StepResult
-from bake.steps import markers as markers_step
-from bake.steps import probes as probes_step
-from bake.steps import sky as sky_step
-from runtime.contract import MarkersData, SunMarker, encode
+from seacabin.bake.errors import BakeError
+from seacabin.bake.pipeline import StepContext, StepResult
+from seacabin.bake.steps import markers as markers_step
+from seacabin.bake.steps import probes as probes_step
+from seacabin.bake.steps import sky as sky_step
+from seacabin.runtime.contract import MarkersData, SunMarker, encode
 from tests.conftest import build_fixture_blend
 
 pytestmark = pytest.mark.slow

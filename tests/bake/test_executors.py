@@ -6,9 +6,9 @@ import hashlib
 
 import pytest
 
-from bake import cli, pipeline
-from bake.cycles_jobs import file_ref, resolve
-from bake.errors import BakeError
+from seacabin.bake import cli, pipeline
+from seacabin.bake.cycles_jobs import file_ref, resolve
+from seacabin.bake.errors import BakeError
 
 from .cheap_bake import CHEAP_STEPS, _load_cheap
 
@@ -48,7 +48,7 @@ def test_a_bad_scheduler_is_one_line_and_leaves_the_set(scheduler, tmp_path, cap
 
 
 def test_result_bytes_with_a_wrong_sha256_are_refused(tmp_path):
-    from bake.dask_executor import verified
+    from seacabin.bake.dask_executor import verified
 
     good = b"the sky as the worker wrote it"
     files = {"sky.exr": (hashlib.sha256(good).hexdigest(), good[:-1] + b"?")}
@@ -65,7 +65,7 @@ def test_result_bytes_with_a_wrong_sha256_are_refused(tmp_path):
 
 @pytest.mark.parametrize("rel", ["../../elsewhere.txt", "/etc/evil", "a/../../b"])
 def test_a_result_file_named_outside_its_output_is_refused(tmp_path, rel):
-    from bake.dask_executor import verified
+    from seacabin.bake.dask_executor import verified
 
     data = b"x"
     with pytest.raises(BakeError) as info:

@@ -14,9 +14,9 @@ import json
 import numpy as np
 from PIL import Image
 
-from bake.arm import write_srgb_png
-from bake.gltf_materials import EMISSIVE_STRENGTH, MaterialTextures, apply_baked_materials
-from runtime.gltf_model import load_model
+from seacabin.bake.arm import write_srgb_png
+from seacabin.bake.gltf_materials import EMISSIVE_STRENGTH, MaterialTextures, apply_baked_materials
+from seacabin.runtime.gltf_model import load_model
 
 
 def _minimal_gltf(folder) -> None:

@@ -18,8 +18,8 @@ import types
 
 import pytest
 
-from bake import pipeline
-from runtime.bakeset import BakedSet, BakedSetError, sha256_file
+from seacabin.bake import pipeline
+from seacabin.runtime.bakeset import BakedSet, BakedSetError, sha256_file
 
 MIB = 1 << 20
 

@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bake.hdri_world import remove_sun_disc
-from bake.ibl.cubemap import equirect_directions, read_panorama
+from seacabin.bake.hdri_world import remove_sun_disc
+from seacabin.bake.ibl.cubemap import equirect_directions, read_panorama
 from tests.conftest import build_fixture_blend
 
 # The test scene's SUN lamp: rotation (40 deg, 0, 30 deg) XYZ in Blender, so it points from the
@@ -107,9 +107,9 @@ def test_removed_energy_is_the_disc_irradiance(toward):
 @pytest.fixture(scope="module")
 def hdri_sky(tmp_path_factory):
     """The test scene with a synthetic HDRI world, baked up to step sky (preview)."""
-    from bake.pipeline import bake
-    from runtime.bakeset import BakedSet
-    from runtime.contract import SkyData
+    from seacabin.bake.pipeline import bake
+    from seacabin.runtime.bakeset import BakedSet
+    from seacabin.runtime.contract import SkyData
 
     tmp = tmp_path_factory.mktemp("hdri")
     hdri = synthetic_hdri(512, TOWARD_SUN, SUN_ANGLE_DEG, DISC_IRRADIANCE)
@@ -180,7 +180,7 @@ def _bad_hdri_blend(tmp: Path, kind: str) -> tuple[Path, Path]:
 def test_bad_hdri_is_one_line_naming_it(tmp_path, capsys, kind, problem):
     """A missing, NaN-holding or non-2:1 HDRI stops the bake at step markers (before Cycles):
     exit 2, one line on stderr naming the image and the problem."""
-    from bake.cli import main
+    from seacabin.bake.cli import main
 
     blend, image = _bad_hdri_blend(tmp_path, kind)
     code = main([str(blend), "--out", str(tmp_path / "baked"), "--only", "markers"])
@@ -200,8 +200,10 @@ def test_an_hdri_claiming_a_huge_size_is_refused_from_its_header(tmp_path):
 
     blend, image = _bad_hdri_blend(tmp_path, "nan")  # an .exr the .blend names
     exr_claiming(image, 16384, 8192, channels=4)  # rewritten after Blender saved the .blend
-    cmd = [sys.executable, "-m", "bake.cli", str(blend), "--out", str(tmp_path / "baked")]
-    status, output, peak_mib = run_measured([*cmd, "--only", "markers"], tmp_path / "bake.log")
+    cmd = [sys.executable, "-m", "seacabin.bake.cli", str(blend), "--out", str(tmp_path / "baked")]
+    status, output, peak_mib = run_measured(
+        [*cmd, "--only", "markers"], tmp_path / "seacabin.bake.log"
+    )
     err = [line for line in output.splitlines() if line.strip()]
     assert status == 2, output
     assert err == [

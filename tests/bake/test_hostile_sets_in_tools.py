@@ -17,11 +17,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bake.cli import main
-from bake.errors import BakeError
-from bake.export_glb import write_atomically
-from bake.formats.exr import write_exr
-from runtime.image_files import read_exr
+from seacabin.bake.cli import main
+from seacabin.bake.errors import BakeError
+from seacabin.bake.export_glb import write_atomically
+from seacabin.bake.formats.exr import write_exr
+from seacabin.runtime.image_files import read_exr
 from tests.peak_rss import run_measured
 from tests.runtime.test_containment import (
     _a_png,
@@ -209,7 +209,7 @@ BOMBS = {"huge-png": _huge_png, "huge-sky-exr": _huge_sky_exr, "nan-sky": _nan_s
 @pytest.mark.parametrize("bomb", BOMBS)
 def test_an_image_bomb_is_refused_with_bounded_memory(baked_copy, bomb, command):
     line = BOMBS[bomb](baked_copy)[command]
-    cmd = [sys.executable, "-m", "bake.cli", *_argv(command, baked_copy)]
+    cmd = [sys.executable, "-m", "seacabin.bake.cli", *_argv(command, baked_copy)]
     status, output, peak_mib = run_measured(cmd, baked_copy.parent / f"{command}.log")
     if command == "validate":
         _assert_refused(command, baked_copy, status, output, "", line)

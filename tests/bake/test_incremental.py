@@ -23,7 +23,9 @@ import pytest
 from tests.bake.scenes import MATERIAL_STEPS, ROOT, bake, build_blend
 
 pytestmark = pytest.mark.slow
-STEPS = MATERIAL_STEPS + (("ocean",) if importlib.util.find_spec("bake.steps.ocean") else ())
+STEPS = MATERIAL_STEPS + (
+    ("ocean",) if importlib.util.find_spec("seacabin.bake.steps.ocean") else ()
+)
 
 
 @pytest.fixture(scope="module")
@@ -67,7 +69,7 @@ def test_cli_says_ran_no_step(first, tmp_path):
     """The CLI bakes the registered steps: its first call on the same cache may run those that
     this module's bakes left out; its second call must run none and say so."""
     root, blend = _own_copy(first, tmp_path)
-    cmd = [sys.executable, "-m", "bake.cli", str(blend), "--profile", "preview", "--out"]
+    cmd = [sys.executable, "-m", "seacabin.bake.cli", str(blend), "--profile", "preview", "--out"]
     first_run = subprocess.run(
         [*cmd, str(root)], cwd=ROOT, capture_output=True, text=True, timeout=600
     )

@@ -19,8 +19,8 @@ from pathlib import Path
 
 import pytest
 
-from bake.cli import main
-from runtime.bakeset import sha256_file
+from seacabin.bake.cli import main
+from seacabin.runtime.bakeset import sha256_file
 from tests.gltf_validator import require_validator
 
 pytestmark = pytest.mark.slow

@@ -15,7 +15,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from bake.lamp_cubes import render_cubes
+from seacabin.bake.lamp_cubes import render_cubes
 
 LAMP = np.array([0.1, 0.2, -0.3])
 LOW = LAMP - (1.5, 0.5, 0.8)  # walls: -X 1.5 m, -Y 0.5 m, -Z 0.8 m away

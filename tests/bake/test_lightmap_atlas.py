@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from blender_scripts.uv_layout import ChartError, check_uvs, density_layout
+from seacabin.blender_scripts.uv_layout import ChartError, check_uvs, density_layout
 
 
 def _box(size, offset=(0.0, 0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:

@@ -20,7 +20,7 @@ import json
 import numpy as np
 import pytest
 
-from runtime.image_files import read_exr
+from seacabin.runtime.image_files import read_exr
 
 from .scenes import bake, build_blend
 

@@ -18,8 +18,8 @@ from pathlib import Path
 
 import pytest
 
-from bake import fidelity
-from bake.steps import lightmap, probes
+from seacabin.bake import fidelity
+from seacabin.bake.steps import lightmap, probes
 
 ROOT = Path(__file__).resolve().parents[2]
 

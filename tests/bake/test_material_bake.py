@@ -22,8 +22,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from bake.steps import scene as scene_step
-from bake.steps.usd import validate_usd
+from seacabin.bake.steps import scene as scene_step
+from seacabin.bake.steps.usd import validate_usd
 from tests.bake.scenes import FIXTURES, bake, build_blend
 from tests.gltf_validator import problems, require_validator, validate
 
@@ -134,7 +134,7 @@ def test_gltf_is_valid_and_points_at_the_maps(baked):
 def test_tangent_frame_matches_the_normal_map(baked):
     """The normal map's +X is the glTF tangent and its +Y (image up, Blender +v) is
     cross(N, T) * w: on the ramp, T = +x and the bitangent is Blender +y = glTF -z."""
-    from runtime.gltf_model import load_model
+    from seacabin.runtime.gltf_model import load_model
 
     model = load_model(baked.scene_dir / "scene.gltf")
     ramp = next(p for p in model.primitives if p.node_name == "Ramp")

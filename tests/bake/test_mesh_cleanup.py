@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from blender_scripts.mesh_cleanup import clean_mesh, triangle_areas
+from seacabin.blender_scripts.mesh_cleanup import clean_mesh, triangle_areas
 
 # Box corner i has x = bit 0, y = bit 1, z = bit 2; quads wound outward.
 _BOX = ((0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5))

@@ -22,12 +22,12 @@ import pytest
 from scipy.integrate import quad
 from scipy.special import k1
 
-from bake import ocean_spectrum as osp
-from bake.errors import BakeError
-from bake.pipeline import StepContext, StepResult
-from bake.steps import ocean as ocean_step
-from runtime.contract import MarkersData, SunMarker, encode
-from runtime.ocean import read_exr
+from seacabin.bake import ocean_spectrum as osp
+from seacabin.bake.errors import BakeError
+from seacabin.bake.pipeline import StepContext, StepResult
+from seacabin.bake.steps import ocean as ocean_step
+from seacabin.runtime.contract import MarkersData, SunMarker, encode
+from seacabin.runtime.ocean import read_exr
 
 G = 9.81
 

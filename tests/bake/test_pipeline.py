@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import json
 
-from bake.pipeline import STEP_NAMES, bake
+from seacabin.bake.pipeline import STEP_NAMES, bake
 
 
 def test_two_clean_bakes_give_identical_manifests(test_blend, baked_test_scene, tmp_path):

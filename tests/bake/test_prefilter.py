@@ -13,12 +13,17 @@ import json
 import numpy as np
 import pytest
 
-from bake.cli import env_main
-from bake.errors import BakeError
-from bake.formats.ktx2 import read_ktx2
-from bake.ibl import cubemap
-from bake.ibl.prefilter import PrefilterOptions, SpecularPrefilter, plan_level, prefilter_specular
-from runtime.gl import create_headless_context
+from seacabin.bake.cli import env_main
+from seacabin.bake.errors import BakeError
+from seacabin.bake.formats.ktx2 import read_ktx2
+from seacabin.bake.ibl import cubemap
+from seacabin.bake.ibl.prefilter import (
+    PrefilterOptions,
+    SpecularPrefilter,
+    plan_level,
+    prefilter_specular,
+)
+from seacabin.runtime.gl import create_headless_context
 from tests.bake.test_cubemap import _edge_pairs
 
 N = 32  # source face size

@@ -7,7 +7,7 @@ import re
 from hypothesis import given
 from hypothesis import strategies as st
 
-from bake.steps.probes import probe_file
+from seacabin.bake.steps.probes import probe_file
 
 SAFE = re.compile(r"env/probe_[A-Za-z0-9_.-]+\.exr")
 

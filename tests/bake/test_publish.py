@@ -17,8 +17,8 @@ from pathlib import Path
 
 import pytest
 
-from bake.errors import BakeError
-from runtime.bakeset import BakedSet
+from seacabin.bake.errors import BakeError
+from seacabin.runtime.bakeset import BakedSet
 from tests.bake.cheap_bake import cheap_bake
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -153,7 +153,7 @@ def test_a_full_disk_while_publishing_is_one_line_and_leaves_no_staging_folder(
     import errno
     import shutil as real_shutil
 
-    from bake import publish
+    from seacabin.bake import publish
     from tests.bake.cheap_bake import main as cheap_cli
 
     root = tmp_path / "baked"

@@ -7,8 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bake.ibl import cubemap, sh9
-from runtime.gl import create_headless_context
+from seacabin.bake.ibl import cubemap, sh9
+from seacabin.runtime.gl import create_headless_context
 from tests.bake.test_cubemap import eval_ibl
 
 # Ramamoorthi & Hanrahan 2001 eq. 8: the clamped cosine's band factors A_0, A_1, A_2.

@@ -10,12 +10,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bake.errors import BakeError
-from bake.pipeline import STEP_NAMES
-from bake.steps import shadow
-from runtime.bakeset import BakedSet
-from runtime.gltf_model import load_model
-from runtime.shadow_map import read_depth_exr
+from seacabin.bake.errors import BakeError
+from seacabin.bake.pipeline import STEP_NAMES
+from seacabin.bake.steps import shadow
+from seacabin.runtime.bakeset import BakedSet
+from seacabin.runtime.gltf_model import load_model
+from seacabin.runtime.shadow_map import read_depth_exr
 from tests.fixtures.shadow_scene import bake_set, box, markers, plane, sun_toward
 
 NDC_TO_TEXTURE = np.array([[0.5, 0, 0, 0.5], [0, 0.5, 0, 0.5], [0, 0, 0.5, 0.5], [0, 0, 0, 1.0]])

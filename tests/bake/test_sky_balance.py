@@ -18,10 +18,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from bake.pipeline import StepContext, StepResult
-from bake.steps import markers as markers_step
-from bake.steps import sky as sky_step
-from runtime.contract import encode
+from seacabin.bake.pipeline import StepContext, StepResult
+from seacabin.bake.steps import markers as markers_step
+from seacabin.bake.steps import sky as sky_step
+from seacabin.runtime.contract import encode
 from tests.bake.scenes import build_blend
 
 pytestmark = pytest.mark.slow

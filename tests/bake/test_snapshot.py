@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from bake.errors import BakeError
-from runtime.bakeset import BakedSet
+from seacabin.bake.errors import BakeError
+from seacabin.runtime.bakeset import BakedSet
 from tests.bake import cheap_bake as cheap
 from tests.bake.cheap_steps import copy_blend
 
@@ -65,7 +65,7 @@ def test_errors_name_the_source_not_the_copy(tmp_path, monkeypatch):
 
 
 def test_every_one_of_several_errors_names_the_source(tmp_path, monkeypatch):
-    from bake.errors import BakeErrors
+    from seacabin.bake.errors import BakeErrors
 
     blend = tmp_path / "cabin.blend"
     blend.write_bytes(b"x")
@@ -84,7 +84,7 @@ def _source_folder_read_only(monkeypatch, folder) -> list:
     """shutil.copyfile refuses every destination in `folder`, as a read-only folder does for a
     user that does not own it (the tests run as root, whom chmod does not stop). Returns the
     copies made of files in `folder` elsewhere."""
-    from bake import snapshot
+    from seacabin.bake import snapshot
 
     real, copies = snapshot.shutil.copyfile, []
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from runtime.bakeset import BakedSet
+from seacabin.runtime.bakeset import BakedSet
 from tests.bake.cheap_bake import cheap_bake
 
 BLEND = b"the source scene"
@@ -48,7 +48,7 @@ def _digest(meta: dict) -> str:
 
 
 def _rebake_expecting_one_miss(blend, root, caplog) -> None:
-    with caplog.at_level(logging.WARNING, logger="bake.step_cache"):
+    with caplog.at_level(logging.WARNING, logger="seacabin.bake.step_cache"):
         report = cheap_bake(blend, root)
     misses = [r for r in caplog.records if "cached copy_blend result not used" in r.getMessage()]
     assert len(misses) == 1, [r.getMessage() for r in caplog.records]

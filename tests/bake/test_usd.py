@@ -26,7 +26,7 @@ import numpy as np
 import pytest
 from pxr import Gf, Usd, UsdGeom, UsdLux, UsdShade
 
-from bake.steps.usd import validate_usd
+from seacabin.bake.steps.usd import validate_usd
 from tests.bake.scenes import FIXTURES, ROOT, bake, build_blend
 
 pytestmark = pytest.mark.slow

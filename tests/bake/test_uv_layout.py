@@ -15,7 +15,7 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from blender_scripts.uv_layout import check_uvs, find_overlaps, new_layout, pack_layouts
+from seacabin.blender_scripts.uv_layout import check_uvs, find_overlaps, new_layout, pack_layouts
 
 
 def _ccw(t: np.ndarray) -> np.ndarray:

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-import bake.blender as blender
+import seacabin.bake.blender as blender
 
 pytestmark = pytest.mark.slow
 

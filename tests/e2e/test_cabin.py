@@ -14,10 +14,10 @@ import sys
 import numpy as np
 import pytest
 
-from runtime.bakeset import BakedSet
-from runtime.frame import Settings
-from runtime.headless import open_view, render_image
-from runtime.renderer import camera_from_preset
+from seacabin.runtime.bakeset import BakedSet
+from seacabin.runtime.frame import Settings
+from seacabin.runtime.headless import open_view, render_image
+from seacabin.runtime.renderer import camera_from_preset
 
 SIZE = (480, 270)
 pytestmark = pytest.mark.slow
@@ -60,7 +60,7 @@ def test_without_a_display_the_viewer_writes_a_flythrough(baked_test_scene, tmp_
         [
             sys.executable,
             "-m",
-            "runtime.cli",
+            "seacabin.runtime.cli",
             "--baked",
             str(baked_test_scene),
             "--frames",

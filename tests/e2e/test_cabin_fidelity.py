@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from bake.fidelity import Options, run_fidelity
+from seacabin.bake.fidelity import Options, run_fidelity
 
 pytestmark = [
     pytest.mark.slow,

@@ -11,11 +11,11 @@ import flip_evaluator
 import numpy as np
 import pytest
 
-from runtime.bakeset import BakedSet
-from runtime.culling import box_outside_planes, frustum_planes
-from runtime.frame import Settings
-from runtime.headless import open_view, render_image
-from runtime.renderer import camera_from_preset
+from seacabin.runtime.bakeset import BakedSet
+from seacabin.runtime.culling import box_outside_planes, frustum_planes
+from seacabin.runtime.frame import Settings
+from seacabin.runtime.headless import open_view, render_image
+from seacabin.runtime.renderer import camera_from_preset
 
 SIZE = (640, 360)
 FLIP_LIMIT = 0.01

@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import pytest
 
-from bake.fidelity import Options, run_fidelity
-from runtime.frame import Settings
+from seacabin.bake.fidelity import Options, run_fidelity
+from seacabin.runtime.frame import Settings
 from tests.bake.scenes import build_blend
 
 pytestmark = pytest.mark.slow
@@ -28,7 +28,7 @@ OPTIONS = Options(size=(160, 90), samples=32)
 
 @pytest.fixture(scope="module")
 def room(tmp_path_factory):
-    from bake.pipeline import bake
+    from seacabin.bake.pipeline import bake
 
     d = tmp_path_factory.mktemp("fixture_room")
     blend = build_blend("build_fixture_room", d / "room.blend")
@@ -62,8 +62,8 @@ def test_no_sky_light_on_the_probe_box_boundary(room):
     an exact box test (no fade) 3,337 flip to the sky. Limit: 1% of the surface pixels."""
     import numpy as np
 
-    from bake.fidelity import ViewerFrames
-    from runtime.bakeset import BakedSet
+    from seacabin.bake.fidelity import ViewerFrames
+    from seacabin.runtime.bakeset import BakedSet
 
     baked, _, _ = room
     viewer = ViewerFrames(BakedSet(baked), OPTIONS.size, Settings(sky=False, ocean=False))

@@ -23,11 +23,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from runtime.bakeset import BakedSet
-from runtime.frame import Settings
-from runtime.headless import OffscreenOutput, render_image
-from runtime.renderer import Renderer, camera_from_preset
-from runtime.scene import Scene
+from seacabin.runtime.bakeset import BakedSet
+from seacabin.runtime.frame import Settings
+from seacabin.runtime.headless import OffscreenOutput, render_image
+from seacabin.runtime.renderer import Renderer, camera_from_preset
+from seacabin.runtime.scene import Scene
 
 ROOT = Path(__file__).resolve().parents[2]
 SIZE = (480, 270)
@@ -40,7 +40,7 @@ pytestmark = pytest.mark.slow
 
 @pytest.fixture(scope="module")
 def baked_gallery(tmp_path_factory) -> Path:
-    from bake.pipeline import bake
+    from seacabin.bake.pipeline import bake
 
     if os.environ.get("SEACABIN_TEST_GALLERY"):
         return Path(os.environ["SEACABIN_TEST_GALLERY"])

@@ -69,7 +69,7 @@ def require_browser() -> None:
 
 @pytest.fixture(scope="module")
 def exported(baked_cabin, tmp_path_factory) -> dict:
-    from bake.export_glb import export
+    from seacabin.bake.export_glb import export
 
     require_browser()
     out = tmp_path_factory.mktemp("glb")
@@ -182,7 +182,7 @@ def viewer_render(baked: Path, out: Path) -> None:
     cmd = [
         sys.executable,
         "-m",
-        "runtime.cli",
+        "seacabin.runtime.cli",
         "--baked",
         str(baked),
         "--render",
@@ -209,9 +209,9 @@ def _rgb(path: Path) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def renders(exported, baked_cabin, tmp_path_factory) -> dict:
-    from runtime.bakeset import BakedSet
-    from runtime.contract import MarkersData
-    from runtime.frame import Settings
+    from seacabin.runtime.bakeset import BakedSet
+    from seacabin.runtime.contract import MarkersData
+    from seacabin.runtime.frame import Settings
 
     tmp = tmp_path_factory.mktemp("three")
     baked = BakedSet(baked_cabin)

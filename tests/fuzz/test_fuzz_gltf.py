@@ -15,7 +15,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from runtime.gltf_model import GltfError, load_model
+from seacabin.runtime.gltf_model import GltfError, load_model
 
 from .budget import FUZZ
 

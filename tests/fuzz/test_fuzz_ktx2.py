@@ -13,10 +13,10 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from bake.errors import BakeError
-from bake.formats import ktx2 as bake_ktx2
-from bake.formats.ktx2 import write_ktx2
-from runtime.ibl_textures import HEADER, IDENTIFIER, KTX2Error, read_ktx2
+from seacabin.bake.errors import BakeError
+from seacabin.bake.formats import ktx2 as bake_ktx2
+from seacabin.bake.formats.ktx2 import write_ktx2
+from seacabin.runtime.ibl_textures import HEADER, IDENTIFIER, KTX2Error, read_ktx2
 
 from .budget import FUZZ
 
@@ -133,7 +133,7 @@ def test_cube_upload_of_fuzzed_files(seeds, gl_ctx, tmp_path, data):
     """Through to the GPU: the cube seed with its size, face and level words overwritten either
     uploads a cube of the declared size or raises KTX2Error; never a crash or a GL error (the
     gl_ctx fixture fails the test on one)."""
-    from runtime.ibl_textures import load_cubemap
+    from seacabin.runtime.ibl_textures import load_cubemap
 
     raw = seeds[1]
     fields = list(HEADER.unpack_from(raw))
@@ -165,7 +165,7 @@ def test_cube_upload_of_fuzzed_files(seeds, gl_ctx, tmp_path, data):
 def test_cube_upload_of_arbitrary_arrays(gl_ctx, shape, levels, dtype):
     """upload_cube_levels on any level list: a texture exactly when every level is
     (6, s >> i, s >> i, C) of one float dtype, KTX2Error otherwise (before any GL call)."""
-    from runtime.ibl_textures import upload_cube_levels
+    from seacabin.runtime.ibl_textures import upload_cube_levels
 
     arrays = [
         np.zeros((shape[0], max(shape[1] >> i, 1), max(shape[2] >> i, 1), shape[3]), dtype)

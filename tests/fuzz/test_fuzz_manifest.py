@@ -11,7 +11,7 @@ import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
 
-from runtime.bakeset import FIX, SCHEMA_VERSION, BakedSet, BakedSetError
+from seacabin.runtime.bakeset import FIX, SCHEMA_VERSION, BakedSet, BakedSetError
 
 from .budget import FUZZ
 

@@ -25,9 +25,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from runtime.bakeset import BakedSet
-from runtime.contract import EMPTY_RECORD_OF_STEP, FIX, RECORDS, SCHEMA_VERSION
-from runtime.record_codec import BakedSetError, decode, encode
+from seacabin.runtime.bakeset import BakedSet
+from seacabin.runtime.contract import EMPTY_RECORD_OF_STEP, FIX, RECORDS, SCHEMA_VERSION
+from seacabin.runtime.record_codec import BakedSetError, decode, encode
 
 from .budget import FUZZ
 

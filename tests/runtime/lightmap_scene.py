@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bake.formats.exr import write_exr
+from seacabin.bake.formats.exr import write_exr
 
 from . import shading_scene
 

@@ -18,9 +18,9 @@ import numpy as np
 from PIL import Image
 from scipy.spatial.transform import Rotation
 
-from bake.formats.ktx2 import write_ktx2
-from bake.pipeline import StepResult, build_manifest, sha256_file
-from runtime.contract import (
+from seacabin.bake.formats.ktx2 import write_ktx2
+from seacabin.bake.pipeline import StepResult, build_manifest, sha256_file
+from seacabin.runtime.contract import (
     Box,
     BrdfLutData,
     CameraPreset,

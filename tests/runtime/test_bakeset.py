@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from runtime.bakeset import BakedSet, BakedSetError
+from seacabin.runtime.bakeset import BakedSet, BakedSetError
 
 
 @pytest.fixture
@@ -102,7 +102,15 @@ def test_viewer_cli_exits_with_one_line(baked_copy, damage):
     else:
         (baked_copy / "scene.bin").write_bytes(b"not the geometry")
     proc = subprocess.run(
-        [sys.executable, "-m", "runtime.cli", "--baked", str(baked_copy), "--render", "x.png"],
+        [
+            sys.executable,
+            "-m",
+            "seacabin.runtime.cli",
+            "--baked",
+            str(baked_copy),
+            "--render",
+            "x.png",
+        ],
         capture_output=True,
         text=True,
     )

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from runtime.bakeset import BakedSet, BakedSetError
+from seacabin.runtime.bakeset import BakedSet, BakedSetError
 
 
 @pytest.fixture
@@ -45,7 +45,7 @@ def _error(root: Path) -> str:
 
 
 def _view(root: Path) -> subprocess.CompletedProcess:
-    cmd = [sys.executable, "-m", "runtime.cli", "--baked", str(root)]
+    cmd = [sys.executable, "-m", "seacabin.runtime.cli", "--baked", str(root)]
     cmd += ["--render", str(root.parent / "x.png"), "--size", "64x64"]
     return subprocess.run(cmd, capture_output=True, text=True, timeout=300)
 

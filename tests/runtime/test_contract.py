@@ -16,8 +16,8 @@ from pathlib import Path
 
 import pytest
 
-from runtime.bakeset import BakedSet, BakedSetError
-from runtime.contract import RECORD_OF_STEP, RECORDS, decode, encode
+from seacabin.runtime.bakeset import BakedSet, BakedSetError
+from seacabin.runtime.contract import RECORD_OF_STEP, RECORDS, decode, encode
 
 # Keys that a record declares optional: absent means "the scene has none" (the ocean step's
 # Options fill sea fields; a sky baked without the disc panorama has no display cube, one
@@ -153,7 +153,7 @@ def test_viewer_names_the_missing_key_and_exits_2(baked_test_scene, tmp_path, ke
         [
             sys.executable,
             "-m",
-            "runtime.cli",
+            "seacabin.runtime.cli",
             "--baked",
             str(root),
             "--render",

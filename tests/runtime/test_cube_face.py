@@ -15,7 +15,7 @@ from pathlib import Path
 import moderngl
 import numpy as np
 
-from runtime.glsl import SHADER_DIR
+from seacabin.runtime.glsl import SHADER_DIR
 
 N = 16
 PROBE = Path(__file__).with_name("cube_face_probe.glsl")

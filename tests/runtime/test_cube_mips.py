@@ -17,12 +17,12 @@ import moderngl
 import numpy as np
 import pytest
 
-from bake.formats.ktx2 import write_ktx2
-from runtime.bakeset import BakedSet
-from runtime.contract import Box, BrdfLutData, IblData, IblProbe, IblSky, encode
-from runtime.environment import load_lighting
-from runtime.gl_raw import gl_function
-from runtime.ibl_textures import load_cubemap
+from seacabin.bake.formats.ktx2 import write_ktx2
+from seacabin.runtime.bakeset import BakedSet
+from seacabin.runtime.contract import Box, BrdfLutData, IblData, IblProbe, IblSky, encode
+from seacabin.runtime.environment import load_lighting
+from seacabin.runtime.gl_raw import gl_function
+from seacabin.runtime.ibl_textures import load_cubemap
 
 _U, _I = ctypes.c_uint, ctypes.c_int
 GL_FORMAT = {2: 0x8227, 3: 0x1907, 4: 0x1908}  # GL_RG, GL_RGB, GL_RGBA

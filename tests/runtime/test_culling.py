@@ -10,8 +10,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from runtime.culling import box_outside_cone, box_outside_planes, frustum_planes, lamp_mask
-from runtime.mathutil import look_at, perspective
+from seacabin.runtime.culling import box_outside_cone, box_outside_planes, frustum_planes, lamp_mask
+from seacabin.runtime.mathutil import look_at, perspective
 
 RNG = np.random.default_rng(16)
 

@@ -25,14 +25,14 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from runtime.bakeset import BakedSet
-from runtime.camera_path import FlyCamera
-from runtime.contract import MarkersData
-from runtime.debug_views import UnknownDebugViewError, views
-from runtime.frame import Camera, Settings
-from runtime.headless import OffscreenOutput, render_image
-from runtime.renderer import Renderer, camera_from_preset
-from runtime.scene import Scene
+from seacabin.runtime.bakeset import BakedSet
+from seacabin.runtime.camera_path import FlyCamera
+from seacabin.runtime.contract import MarkersData
+from seacabin.runtime.debug_views import UnknownDebugViewError, views
+from seacabin.runtime.frame import Camera, Settings
+from seacabin.runtime.headless import OffscreenOutput, render_image
+from seacabin.runtime.renderer import Renderer, camera_from_preset
+from seacabin.runtime.scene import Scene
 
 from . import lightmap_scene, shading_scene
 from . import shading_reference as ref
@@ -259,7 +259,7 @@ def test_sun_alone_is_zero_in_the_shadow(gl_ctx, baked_test_scene, tmp_path):
 
 def test_cli_renders_a_debug_view_and_rejects_an_unknown_one(gl_ctx, checker_scene, tmp_path):
     out = tmp_path / "base.png"
-    cmd = [sys.executable, "-m", "runtime.cli", "--baked", str(checker_scene), "--render"]
+    cmd = [sys.executable, "-m", "seacabin.runtime.cli", "--baked", str(checker_scene), "--render"]
     size = ["--size", "160x120", "--camera", "head_on"]
     proc = subprocess.run([*cmd, str(out), *size, "--debug-view", "base_color"])
     assert proc.returncode == 0

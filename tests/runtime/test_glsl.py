@@ -7,8 +7,8 @@ import re
 
 import pytest
 
-from runtime import glsl
-from runtime.glsl import ProgramCache, file_legend
+from seacabin.runtime import glsl
+from seacabin.runtime.glsl import ProgramCache, file_legend
 
 
 @pytest.fixture

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from runtime.gpu_timers import PassTimers, default_clock
+from seacabin.runtime.gpu_timers import PassTimers, default_clock
 
 SOURCE = (Path(__file__).parent / "busy_loop.glsl").read_text()
 

@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bake.formats.ktx2 import _dfd
-from runtime.ibl_textures import (
+from seacabin.bake.formats.ktx2 import _dfd
+from seacabin.runtime.ibl_textures import (
     HEADER,
     IDENTIFIER,
     LEVEL,
@@ -124,7 +124,7 @@ def test_viewer_refuses_a_crafted_cube_in_one_line_with_bounded_memory(
     path = craft_ktx2(root / rel, width, height, 6)
     manifest["files"][rel] = hashlib.sha256(path.read_bytes()).hexdigest()  # a "valid" set
     (root / "manifest.json").write_text(json.dumps(manifest))
-    cmd = [sys.executable, "-m", "runtime.cli", "--baked", str(root), "--render"]
+    cmd = [sys.executable, "-m", "seacabin.runtime.cli", "--baked", str(root), "--render"]
     cmd += [str(tmp_path / "x.png"), "--size", "64x64"]
     rc, output, peak_mib = run_measured(cmd, tmp_path / "view.log")
     assert rc == 2, output

@@ -22,10 +22,10 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from bake.formats.exr import write_exr
-from runtime.bakeset import BakedSetError
-from runtime.image_files import read_exr, read_rgba8
-from runtime.ocean import load_spectrum
+from seacabin.bake.formats.exr import write_exr
+from seacabin.runtime.bakeset import BakedSetError
+from seacabin.runtime.image_files import read_exr, read_rgba8
+from seacabin.runtime.ocean import load_spectrum
 from tests.peak_rss import run_measured
 
 
@@ -134,7 +134,7 @@ def _rehash(root: Path, rel: str, edit=None) -> None:
 
 
 def _view(root: Path) -> tuple[int, list[str], float]:
-    cmd = [sys.executable, "-m", "runtime.cli", "--baked", str(root)]
+    cmd = [sys.executable, "-m", "seacabin.runtime.cli", "--baked", str(root)]
     cmd += ["--render", str(root.parent / "x.png"), "--size", "64x64"]
     rc, output, peak_mib = run_measured(cmd, root.parent / "view.log")
     return rc, output.strip().splitlines(), peak_mib

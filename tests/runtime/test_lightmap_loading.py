@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bake.formats.exr import write_exr
+from seacabin.bake.formats.exr import write_exr
 
 from . import lightmap_scene
 from .lightmap_scene import MAP, rehash
@@ -32,7 +32,7 @@ def baked(built, tmp_path) -> Path:
 
 def _cli(root: Path) -> subprocess.CompletedProcess:
     out = root.parent / "x.png"
-    cmd = [sys.executable, "-m", "runtime.cli", "--baked", str(root), "--render", str(out)]
+    cmd = [sys.executable, "-m", "seacabin.runtime.cli", "--baked", str(root), "--render", str(out)]
     cmd += ["--camera", "head_on", "--size", "32x24"]
     return subprocess.run(cmd, capture_output=True, text=True, timeout=300)
 

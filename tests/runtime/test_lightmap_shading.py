@@ -19,11 +19,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from runtime.bakeset import BakedSet
-from runtime.frame import Settings
-from runtime.headless import OffscreenOutput, render_image
-from runtime.renderer import Renderer, camera_from_preset
-from runtime.scene import Scene
+from seacabin.runtime.bakeset import BakedSet
+from seacabin.runtime.frame import Settings
+from seacabin.runtime.headless import OffscreenOutput, render_image
+from seacabin.runtime.renderer import Renderer, camera_from_preset
+from seacabin.runtime.scene import Scene
 
 from . import analytic_environment as env
 from . import lightmap_scene, shading_scene

@@ -33,14 +33,14 @@ import flip_evaluator
 import numpy as np
 import pytest
 
-from bake.pipeline import bake
-from runtime.bakeset import BakedSet
-from runtime.frame import Camera, Settings
-from runtime.gl import check_gl_error
-from runtime.gl_raw import GL_CLIP_DISTANCE0, GL_STENCIL_TEST
-from runtime.headless import open_view, render_image
-from runtime.mathutil import look_at, perspective
-from runtime.passes.mirror import GLASS_IOR, GLASS_T0, SILVER_F0
+from seacabin.bake.pipeline import bake
+from seacabin.runtime.bakeset import BakedSet
+from seacabin.runtime.frame import Camera, Settings
+from seacabin.runtime.gl import check_gl_error
+from seacabin.runtime.gl_raw import GL_CLIP_DISTANCE0, GL_STENCIL_TEST
+from seacabin.runtime.headless import open_view, render_image
+from seacabin.runtime.mathutil import look_at, perspective
+from seacabin.runtime.passes.mirror import GLASS_IOR, GLASS_T0, SILVER_F0
 
 SIZE = (320, 180)
 FIXTURE = Path(__file__).resolve().parents[1] / "fixtures" / "build_mirror_scene.py"

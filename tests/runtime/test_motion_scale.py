@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import math
 
-from runtime.motion_scale import MotionScale, scaled_size
+from seacabin.runtime.motion_scale import MotionScale, scaled_size
 
 
 def test_moving_scale_meets_the_frame_target():

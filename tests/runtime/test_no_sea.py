@@ -14,14 +14,14 @@ from pathlib import Path
 
 import numpy as np
 
-from bake.pipeline import StepContext, StepResult, build_manifest, sha256_file
-from bake.steps import ocean as ocean_step
-from runtime.bakeset import BakedSet
-from runtime.contract import encode
-from runtime.frame import Settings
-from runtime.headless import OffscreenOutput, render_image
-from runtime.renderer import Renderer, camera_from_preset
-from runtime.scene import Scene
+from seacabin.bake.pipeline import StepContext, StepResult, build_manifest, sha256_file
+from seacabin.bake.steps import ocean as ocean_step
+from seacabin.runtime.bakeset import BakedSet
+from seacabin.runtime.contract import encode
+from seacabin.runtime.frame import Settings
+from seacabin.runtime.headless import OffscreenOutput, render_image
+from seacabin.runtime.renderer import Renderer, camera_from_preset
+from seacabin.runtime.scene import Scene
 
 SIZE = (96, 64)
 

@@ -10,10 +10,10 @@ import time
 
 import pytest
 
-from runtime.glsl import ProgramCache
-from runtime.ocean.backend_choice import choose_backend, time_updates
-from runtime.panel import Stats, summary_lines
-from runtime.passes.ocean import OceanPass
+from seacabin.runtime.glsl import ProgramCache
+from seacabin.runtime.ocean.backend_choice import choose_backend, time_updates
+from seacabin.runtime.panel import Stats, summary_lines
+from seacabin.runtime.passes.ocean import OceanPass
 from tests.runtime.test_ocean_pass import synthetic_scene
 
 
@@ -28,7 +28,7 @@ def scene(module_ctx, tmp_path_factory):
 @pytest.mark.parametrize(("gpu_ms", "cpu_ms", "want"), [(86.0, 41.0, "cpu"), (3.0, 41.0, "gpu")])
 def test_auto_keeps_the_faster_backend(module_ctx, scene, caplog, gpu_ms, cpu_ms, want):
     timings = {"gpu": gpu_ms, "cpu": cpu_ms}
-    caplog.set_level(logging.INFO, logger="runtime.passes.ocean")
+    caplog.set_level(logging.INFO, logger="seacabin.runtime.passes.ocean")
     ocean = OceanPass(
         module_ctx, ProgramCache(module_ctx), scene, measure=lambda sim: timings[sim.backend]
     )

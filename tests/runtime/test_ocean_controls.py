@@ -19,11 +19,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from runtime.cli import parser, settings_from
-from runtime.frame import Settings
-from runtime.glsl import ProgramCache
-from runtime.panel import OceanControls, Panel, Stats
-from runtime.passes.ocean import OceanPass
+from seacabin.runtime.cli import parser, settings_from
+from seacabin.runtime.frame import Settings
+from seacabin.runtime.glsl import ProgramCache
+from seacabin.runtime.panel import OceanControls, Panel, Stats
+from seacabin.runtime.passes.ocean import OceanPass
 from tests.runtime.test_ocean_pass import synthetic_scene
 
 T = 3.0  # s
@@ -114,7 +114,7 @@ def test_surface_uniforms_follow_the_controls(passes):
 
 
 def test_panel_writes_the_sliders_into_settings(gl_ctx, monkeypatch):
-    import runtime.panel as panel_module
+    import seacabin.runtime.panel as panel_module
 
     size = (640, 360)
     fbo = gl_ctx.simple_framebuffer(size)

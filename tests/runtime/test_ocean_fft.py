@@ -24,12 +24,12 @@ import numpy as np
 import pytest
 from scipy.special import k1
 
-from bake import ocean_spectrum as osp
-from runtime.gl import check_gl_error, create_headless_context
-from runtime.glsl import ProgramCache
-from runtime.ocean import OceanSpectrum
-from runtime.ocean.fft_cpu import fields_at, spectra_at
-from runtime.ocean.fft_gpu import GpuOceanFFT, ifft2
+from seacabin.bake import ocean_spectrum as osp
+from seacabin.runtime.gl import check_gl_error, create_headless_context
+from seacabin.runtime.glsl import ProgramCache
+from seacabin.runtime.ocean import OceanSpectrum
+from seacabin.runtime.ocean.fft_cpu import fields_at, spectra_at
+from seacabin.runtime.ocean.fft_gpu import GpuOceanFFT, ifft2
 
 G = 9.81
 

@@ -22,15 +22,15 @@ import moderngl
 import numpy as np
 import pytest
 
-from bake.pipeline import StepContext, StepResult
-from bake.steps import ocean as ocean_step
-from runtime.contract import MarkersData, SunMarker, encode
-from runtime.frame import Camera, Frame, Settings
-from runtime.gl import check_gl_error, create_headless_context
-from runtime.glsl import ProgramCache
-from runtime.mathutil import look_at, perspective
-from runtime.passes.ocean import OceanLook, OceanPass
-from runtime.scene import Sun
+from seacabin.bake.pipeline import StepContext, StepResult
+from seacabin.bake.steps import ocean as ocean_step
+from seacabin.runtime.contract import MarkersData, SunMarker, encode
+from seacabin.runtime.frame import Camera, Frame, Settings
+from seacabin.runtime.gl import check_gl_error, create_headless_context
+from seacabin.runtime.glsl import ProgramCache
+from seacabin.runtime.mathutil import look_at, perspective
+from seacabin.runtime.passes.ocean import OceanLook, OceanPass
+from seacabin.runtime.scene import Sun
 
 ZENITH = np.array([0.10, 0.25, 0.65])
 HORIZON = np.array([0.55, 0.68, 0.85])
@@ -277,7 +277,7 @@ def test_clip_plane_and_wireframe(ctx, sea_setup):
     _, ocean = sea_setup
     size = (160, 90)
     cam = horizon_camera(size)
-    from runtime.gl_raw import GL_CLIP_DISTANCE0, RawGL
+    from seacabin.runtime.gl_raw import GL_CLIP_DISTANCE0, RawGL
 
     raw = RawGL(ctx)
     raw.Enable(GL_CLIP_DISTANCE0)
@@ -321,7 +321,7 @@ def test_mirrored_frames_flip_the_winding(ctx, sea_setup):
 
 
 def test_a_bad_h0_file_names_itself(ctx, tmp_path):
-    from runtime.bakeset import BakedSetError
+    from seacabin.runtime.bakeset import BakedSetError
 
     scene = synthetic_scene(ctx, tmp_path, n=16)
     (tmp_path / "ocean" / "h0.exr").write_bytes(b"not an exr")
@@ -332,7 +332,7 @@ def test_a_bad_h0_file_names_itself(ctx, tmp_path):
 def test_mip_roughness_table_bounds(sea_setup):
     """The slope variance a mip level averages away: none at level 0, more at each level, and
     at the 1x1 level (the mean, slope 0) all of it, sum k^2 (|h0(k)|^2 + |h0(-k)|^2)."""
-    from runtime.passes.ocean import lost_slope_variance
+    from seacabin.runtime.passes.ocean import lost_slope_variance
 
     _, ocean = sea_setup
     spec = ocean.spectrum

@@ -21,11 +21,11 @@ import moderngl
 import numpy as np
 import pytest
 
-from runtime.frame import Frame, Settings
-from runtime.gl import check_gl_error, create_headless_context
-from runtime.glsl import ProgramCache
-from runtime.ocean.tiles import TileLayout, instances, stitched_lattice, tile_mesh
-from runtime.passes.ocean import OceanLook, OceanPass
+from seacabin.runtime.frame import Frame, Settings
+from seacabin.runtime.gl import check_gl_error, create_headless_context
+from seacabin.runtime.glsl import ProgramCache
+from seacabin.runtime.ocean.tiles import TileLayout, instances, stitched_lattice, tile_mesh
+from seacabin.runtime.passes.ocean import OceanLook, OceanPass
 
 from .test_ocean_pass import horizon_camera, synthetic_scene
 

@@ -8,8 +8,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from runtime.camera_path import FlyCamera
-from runtime.orbit_camera import MIN_DISTANCE, OrbitCamera
+from seacabin.runtime.camera_path import FlyCamera
+from seacabin.runtime.orbit_camera import MIN_DISTANCE, OrbitCamera
 
 BOX = (np.array([-2.0, 0.0, -2.0]), np.array([2.0, 2.5, 2.0]))
 

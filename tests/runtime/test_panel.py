@@ -10,9 +10,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from runtime.contract import OceanCascade, OceanData
-from runtime.frame import Settings
-from runtime.panel import OceanControls, Panel, Stats
+from seacabin.runtime.contract import OceanCascade, OceanData
+from seacabin.runtime.frame import Settings
+from seacabin.runtime.panel import OceanControls, Panel, Stats
 
 SIZE = (640, 360)
 OCEAN = OceanData(
@@ -95,7 +95,7 @@ def test_ocean_controls_from_bake():
 def test_help_lists_the_scenes_presets_and_a_key_for_every_toggle():
     from dataclasses import fields
 
-    from runtime.key_bindings import TOGGLES, key_help
+    from seacabin.runtime.key_bindings import TOGGLES, key_help
 
     help_ = dict(key_help(["interior", "window", "mirror", "table"]))
     presets = [(k, v) for k, v in help_.items() if v.startswith("camera: ")]

@@ -16,11 +16,11 @@ import flip_evaluator
 import numpy as np
 import pytest
 
-from runtime.bakeset import BakedSet
-from runtime.frame import Settings
-from runtime.headless import OffscreenOutput, render_image
-from runtime.renderer import Renderer, camera_from_preset
-from runtime.scene import Scene
+from seacabin.runtime.bakeset import BakedSet
+from seacabin.runtime.frame import Settings
+from seacabin.runtime.headless import OffscreenOutput, render_image
+from seacabin.runtime.renderer import Renderer, camera_from_preset
+from seacabin.runtime.scene import Scene
 
 SIZE = (320, 180)
 AMBIENT = 0.03

@@ -11,16 +11,24 @@ import imageio.v3 as iio
 import numpy as np
 import pytest
 
-from runtime.camera_path import FlyCamera
-from runtime.cli import main
-from runtime.contract import CameraPreset
-from runtime.recording import frame_count, orbit_path
+from seacabin.runtime.camera_path import FlyCamera
+from seacabin.runtime.cli import main
+from seacabin.runtime.contract import CameraPreset
+from seacabin.runtime.recording import frame_count, orbit_path
 
 FPS = 12  # a 2 s clip of 24 frames keeps the test short on llvmpipe
 
 
 def _record(baked, out, *args: str) -> subprocess.CompletedProcess:
-    cmd = [sys.executable, "-m", "runtime.cli", "--baked", str(baked), "--record", str(out)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "seacabin.runtime.cli",
+        "--baked",
+        str(baked),
+        "--record",
+        str(out),
+    ]
     return subprocess.run([*cmd, *args], capture_output=True, text=True, timeout=600)
 
 

@@ -6,11 +6,11 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-from runtime.bakeset import BakedSet
-from runtime.frame import Settings
-from runtime.gpu_timers import PassTimers
-from runtime.headless import open_view, render_image
-from runtime.renderer import camera_from_preset
+from seacabin.runtime.bakeset import BakedSet
+from seacabin.runtime.frame import Settings
+from seacabin.runtime.gpu_timers import PassTimers
+from seacabin.runtime.headless import open_view, render_image
+from seacabin.runtime.renderer import camera_from_preset
 
 PASSES = Path(__file__).resolve().parents[2] / "runtime" / "passes"
 
@@ -34,4 +34,4 @@ def test_no_pass_imports_the_renderer():
     for path in PASSES.glob("*.py"):
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.ImportFrom):
-                assert node.module not in ("renderer", "runtime.renderer"), path
+                assert node.module not in ("renderer", "seacabin.runtime.renderer"), path

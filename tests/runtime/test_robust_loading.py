@@ -15,8 +15,8 @@ from pathlib import Path
 
 import pytest
 
-from runtime.bakeset import BakedSet, BakedSetError
-from runtime.gltf_model import GltfError, load_model
+from seacabin.runtime.bakeset import BakedSet, BakedSetError
+from seacabin.runtime.gltf_model import GltfError, load_model
 
 SHA_MISMATCH = "file does not match its sha256 in the manifest; run `make bake`"
 MISSING = "file named by the manifest is missing; run `make bake`"
@@ -53,7 +53,7 @@ def _rehash(root: Path, rel: str) -> None:
 
 
 def _cli(root: Path, *args: str) -> subprocess.CompletedProcess:
-    cmd = [sys.executable, "-m", "runtime.cli", "--baked", str(root), *args]
+    cmd = [sys.executable, "-m", "seacabin.runtime.cli", "--baked", str(root), *args]
     return subprocess.run(cmd, capture_output=True, text=True, timeout=300)
 
 

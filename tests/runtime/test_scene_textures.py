@@ -8,8 +8,8 @@ import moderngl
 import numpy as np
 from PIL import Image
 
-from runtime.gltf_model import TextureRef
-from runtime.scene import load_texture
+from seacabin.runtime.gltf_model import TextureRef
+from seacabin.runtime.scene import load_texture
 
 SAMPLE = """
 #version 450 core

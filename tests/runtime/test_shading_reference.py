@@ -26,11 +26,11 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from runtime.bakeset import BakedSet
-from runtime.frame import Camera, Settings
-from runtime.headless import OffscreenOutput, render_image
-from runtime.renderer import Renderer, camera_from_preset
-from runtime.scene import Scene
+from seacabin.runtime.bakeset import BakedSet
+from seacabin.runtime.frame import Camera, Settings
+from seacabin.runtime.headless import OffscreenOutput, render_image
+from seacabin.runtime.renderer import Renderer, camera_from_preset
+from seacabin.runtime.scene import Scene
 
 from . import shading_reference as ref
 from . import shading_scene

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from runtime.shadow_map import depth_bounds
+from seacabin.runtime.shadow_map import depth_bounds
 
 RNG = np.random.default_rng(16)
 TILE = 8

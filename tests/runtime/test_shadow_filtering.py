@@ -16,12 +16,12 @@ import numpy as np
 import pytest
 from scipy.spatial import ConvexHull
 
-from runtime.bakeset import BakedSet
-from runtime.frame import Camera, Settings
-from runtime.gl import check_gl_error
-from runtime.mathutil import look_at, orthographic
-from runtime.renderer import Renderer
-from runtime.scene import Scene
+from seacabin.runtime.bakeset import BakedSet
+from seacabin.runtime.frame import Camera, Settings
+from seacabin.runtime.gl import check_gl_error
+from seacabin.runtime.mathutil import look_at, orthographic
+from seacabin.runtime.renderer import Renderer
+from seacabin.runtime.scene import Scene
 from tests.fixtures.shadow_scene import bake_set, box, markers, plane, sun_toward
 
 MAP = 512

@@ -8,7 +8,7 @@ import json
 
 import pytest
 
-from runtime.gltf_model import load_model
+from seacabin.runtime.gltf_model import load_model
 
 from . import shading_scene
 

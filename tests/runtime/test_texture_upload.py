@@ -18,11 +18,11 @@ import moderngl
 import pytest
 from PIL import Image
 
-from runtime import cli, headless
-from runtime import gl as runtime_gl
-from runtime.bakeset import BakedSet, BakedSetError
-from runtime.gl_raw import RawGL
-from runtime.scene import Scene
+from seacabin.runtime import cli, headless
+from seacabin.runtime import gl as runtime_gl
+from seacabin.runtime.bakeset import BakedSet, BakedSetError
+from seacabin.runtime.gl_raw import RawGL
+from seacabin.runtime.scene import Scene
 
 from . import lightmap_scene
 from .lightmap_scene import MAP, rehash

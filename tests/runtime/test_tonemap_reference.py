@@ -16,9 +16,9 @@ import math
 import moderngl
 import numpy as np
 
-from runtime.frame import Camera, Frame, Settings
-from runtime.glsl import ProgramCache
-from runtime.passes.post import PostPass
+from seacabin.runtime.frame import Camera, Frame, Settings
+from seacabin.runtime.glsl import ProgramCache
+from seacabin.runtime.passes.post import PostPass
 
 TOLERANCE = 1e-5
 

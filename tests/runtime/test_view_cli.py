@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from runtime.cli import parser
+from seacabin.runtime.cli import parser
 
 ROOT = Path(__file__).resolve().parents[2]
 

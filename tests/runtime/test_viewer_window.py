@@ -72,7 +72,7 @@ class Viewer:
         size = f"{SIZE[0]}x{SIZE[1]}"
         # --no-ocean: the sea moves with time, everything else is still, so pictures taken a
         # moment apart are equal unless a key changed something (C turns the sea on below).
-        cmd = [sys.executable, "-m", "runtime.cli", "--baked", str(baked), "--size", size]
+        cmd = [sys.executable, "-m", "seacabin.runtime.cli", "--baked", str(baked), "--size", size]
         cmd += ["--no-ocean", *extra]
         with open(self.log, "w") as log:
             self.proc = subprocess.Popen(cmd, cwd=cwd, env=self.env, stdout=log, stderr=log)
@@ -240,7 +240,7 @@ def test_render_scale_drops_while_moving_and_returns(display, baked_test_scene, 
 def test_no_x_server_is_one_line(baked_test_scene, tmp_path):
     """DISPLAY names a server that is not there: one line saying so, exit status 2."""
     env = dict(os.environ, DISPLAY=":59999")
-    cmd = [sys.executable, "-m", "runtime.cli", "--baked", str(baked_test_scene)]
+    cmd = [sys.executable, "-m", "seacabin.runtime.cli", "--baked", str(baked_test_scene)]
     proc = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == [
