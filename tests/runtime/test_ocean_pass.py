@@ -195,7 +195,7 @@ def frames_dir(tmp_path_factory) -> Path:
 @pytest.fixture(scope="module")
 def sea_setup(ctx, tmp_path_factory):
     scene = synthetic_scene(ctx, tmp_path_factory.mktemp("ocean"), n=64)
-    ocean = OceanPass(ctx, ProgramCache(ctx), scene)
+    ocean = OceanPass(ctx, ProgramCache(ctx), scene, backend="gpu")  # the GPU path, not timed
     return scene, ocean
 
 
