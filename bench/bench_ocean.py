@@ -21,8 +21,7 @@ from seacabin.runtime.glsl import ProgramCache
 from seacabin.runtime.ocean import OceanSpectrum
 from seacabin.runtime.ocean.fft_cpu import fields_at
 from seacabin.runtime.ocean.fft_gpu import GpuOceanFFT
-from seacabin.runtime.passes.ocean import OceanPass
-from tests.runtime.test_ocean_pass import horizon_camera, synthetic_scene, target
+from tests.runtime.test_ocean_pass import horizon_camera, ocean_pass, synthetic_scene, target
 
 REPEATS = 3
 
@@ -62,7 +61,7 @@ def bench_update(ctx, programs: ProgramCache, n: int) -> dict:
 def bench_draw(ctx, programs: ProgramCache, size=(1280, 720), n: int = 256) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         scene = synthetic_scene(ctx, Path(tmp), n=n)
-        ocean = OceanPass(ctx, programs, scene)
+        ocean = ocean_pass(ctx, scene, programs)
         camera = horizon_camera(size)
         fbo = target(ctx, size)
         fbo.use()

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import moderngl
 import numpy as np
 
-from .contract import CameraPreset, OceanData
+from .contract import CameraPreset
 from .debug_views import find, frame_settings
 from .frame import Camera, Frame, Settings
 from .gl_raw import GL_CLIP_DISTANCE0, GL_STENCIL_BUFFER_BIT, RawGL
@@ -53,12 +53,33 @@ class Renderer:
         self.ctx, self.scene = ctx, scene
         self.raw = RawGL(ctx)
         self.programs = ProgramCache(ctx)
-        self.pbr = PbrPass(ctx, self.programs, scene, self.raw)
+        self.pbr = PbrPass(
+            ctx,
+            self.programs,
+            self.raw,
+            primitives=scene.primitives,
+            sun=scene.sun,
+            lamps=scene.lamps,
+            lighting=scene.lighting,
+            lightmap=scene.lightmap,
+            shadow=scene.shadow,
+            lamp_shadows=scene.lamp_shadows,
+        )
         self.sky = SkyPass(ctx, self.programs, scene.sky_cubemap, scene.sun)
-        has_ocean = scene.bakeset.has_data(OceanData)  # no sea marker: no ocean
-        self.ocean = OceanPass(ctx, self.programs, scene) if has_ocean else None
+        self.ocean = (  # no sea marker: no ocean
+            OceanPass(ctx, self.programs, scene.ocean, scene.sun, scene.sky_cubemap)
+            if scene.ocean is not None
+            else None
+        )
         # A late-bound call, so a wrapped draw_scene (timers, tests) is the one reflected.
-        self.mirror = MirrorPass(ctx, self.programs, scene, lambda f: self.draw_scene(f), self.raw)
+        self.mirror = MirrorPass(
+            ctx,
+            self.programs,
+            scene.mirrors,
+            scene.primitives,
+            lambda f: self.draw_scene(f),
+            self.raw,
+        )
         self.post = PostPass(ctx, self.programs, lambda: self.target.color)
         # The scene passes in drawing order: opaque, the sky on the far plane, the ocean
         # blended over the sky. Then the mirror (the scene passes again, reflected), and post.

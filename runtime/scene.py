@@ -1,8 +1,8 @@
 """The loaded scene: the baked set, its glTF on the GPU, the sun, lamps and markers.
 
-Passes receive this object; they read GPU resources from it and never load files themselves.
-Lighting (IBL cubes, SH9, BRDF LUT) is loaded here for every pass; resources that only one pass
-uses (the shadow map, the ocean spectrum) are loaded by that pass.
+Everything the passes draw with is read from the baked set here, once: geometry and textures,
+lighting (IBL cubes, SH9, BRDF LUT), the lightmap, the sun's and the lamps' shadow maps and the
+ocean spectrum. The renderer hands each pass only the pieces it uses; no pass sees the baked set.
 """
 
 from __future__ import annotations
@@ -20,7 +20,10 @@ from .environment import Lighting, load_lighting
 from .gl import is_software_rasterizer, upload_texture_2d
 from .gltf_model import GltfError, Material, Model, TextureRef, load_model
 from .image_files import read_rgba8
+from .lamp_shadows import LampShadows, load_lamp_shadows
 from .lightmap import load_lightmap
+from .ocean import BakedOcean, load_ocean
+from .shadow_map import ShadowMap, load_shadow_map
 
 log = logging.getLogger(__name__)
 
@@ -43,6 +46,7 @@ class GpuPrimitive:
     textures: dict[str, moderngl.Texture]
     is_mirror: bool
     bounds: tuple[np.ndarray, np.ndarray]
+    node_name: str
     has_lightmap_uvs: bool = False  # the glTF gave it TEXCOORD_1
 
 
@@ -105,6 +109,9 @@ class Scene:
         self.lighting: Lighting | None = load_lighting(ctx, bakeset)  # None without IBL bake
         self.sky_cubemap = self.lighting.skybox if self.lighting else None
         self.lightmap: moderngl.Texture | None = load_lightmap(ctx, bakeset)  # None: SH9 only
+        self.shadow: ShadowMap | None = load_shadow_map(ctx, bakeset)  # None: no shadow step
+        self.lamp_shadows: LampShadows = load_lamp_shadows(ctx, bakeset, self.lamps)
+        self.ocean: BakedOcean | None = load_ocean(bakeset)  # None: no sea marker, no ocean
         self._textures: dict[tuple[Path, bool], moderngl.Texture] = {}
         self.defaults = {
             "white": self._solid((255, 255, 255, 255)),
@@ -156,6 +163,7 @@ class Scene:
             textures,
             is_mirror,
             prim.bounds(),
+            prim.node_name,
             prim.lightmap_uvs is not None,
         )
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import image_files
-from ..bakeset import BakedSetError
+from ..bakeset import BakedSet, BakedSetError
 from ..contract import OceanData
 
 GRAVITY = 9.81
@@ -46,6 +46,22 @@ class OceanSpectrum:
 def read_exr(path: Path) -> np.ndarray:
     """(H, W, C) float32, header checked first (runtime/image_files.py); BakedSetError names it."""
     return image_files.read_exr(Path(path), "EXR")
+
+
+@dataclass(frozen=True)
+class BakedOcean:
+    """The ocean step's record and its spectrum: what the ocean pass draws from."""
+
+    data: OceanData
+    spectrum: OceanSpectrum
+
+
+def load_ocean(bakeset: BakedSet) -> BakedOcean | None:
+    """The baked ocean, or None when the bake has no ocean step (a scene without a sea)."""
+    if not bakeset.has_data(OceanData):
+        return None
+    data = bakeset.read(OceanData)
+    return BakedOcean(data, load_spectrum(bakeset.path(data.file), data))
 
 
 def load_spectrum(path: Path, data: OceanData) -> OceanSpectrum:

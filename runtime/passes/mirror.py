@@ -42,7 +42,7 @@ from ..gl_raw import (
 )
 from ..glsl import ProgramCache
 from ..mathutil import gl_bytes
-from ..scene import Scene
+from ..scene import GpuPrimitive
 
 log = logging.getLogger(__name__)
 
@@ -141,13 +141,15 @@ class MirrorPass:
         self,
         ctx: moderngl.Context,
         programs: ProgramCache,
-        scene: Scene,
+        mirrors: tuple[MirrorMarker, ...],
+        primitives: list[GpuPrimitive],
         draw_scene: Callable[[Frame], None],
         raw: RawGL,
     ) -> None:
-        """`draw_scene` draws every scene pass for a frame (the reflected one, here); `raw`
+        """The mirror markers and the scene's primitives (the mirror meshes among them);
+        `draw_scene` draws every scene pass for a frame (the reflected one, here); `raw`
         reaches the GL calls moderngl lacks (stencil, clip distances)."""
-        self.ctx, self.scene, self.draw_scene, self.raw = ctx, scene, draw_scene, raw
+        self.ctx, self.primitives, self.draw_scene, self.raw = ctx, primitives, draw_scene, raw
         self.mask_program = programs.program("mirror_mask.glsl", "mirror_mask.glsl")
         self.clear_program = programs.program("mirror_clear.glsl", "mirror_clear.glsl")
         self.glass_program = programs.program("mirror_glass.glsl", "mirror_glass.glsl")
@@ -157,16 +159,11 @@ class MirrorPass:
         g["u_glass_f0"], g["u_glass_ior"] = GLASS_F0, GLASS_IOR
         self.glass = True  # False: the bare reflection (tests compare it with a reference)
         self.reflections_drawn: list[str] = []  # names of the mirrors reflected last frame
-        self.mirrors = [self._prepare(m) for m in scene.mirrors]
+        self.mirrors = [self._prepare(m) for m in mirrors]
         self.mirrors = [m for m in self.mirrors if m is not None]
 
     def _prepare(self, mirror: MirrorMarker) -> dict | None:
-        names = [p.node_name for p in self.scene.model.primitives]
-        prims = [
-            gpu
-            for gpu, name in zip(self.scene.primitives, names, strict=True)
-            if gpu.is_mirror and name == mirror.name
-        ]
+        prims = [p for p in self.primitives if p.is_mirror and p.node_name == mirror.name]
         if not prims:
             log.warning("mirror %s: no mesh of that name in the glTF; not drawn", mirror.name)
             return None

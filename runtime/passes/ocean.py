@@ -15,16 +15,16 @@ from statistics import NormalDist
 import moderngl
 import numpy as np
 
-from ..contract import OceanData
 from ..frame import Frame, Settings
 from ..gl import is_software_rasterizer
 from ..glsl import ProgramCache
 from ..mathutil import gl_bytes
-from ..ocean import OceanSpectrum, load_spectrum
+from ..ocean import BakedOcean, OceanSpectrum
 from ..ocean.backend_choice import BackendChoice, choose_backend, time_updates
 from ..ocean.fft_cpu import CpuOceanFFT
 from ..ocean.fft_gpu import GpuOceanFFT, compute_supported
 from ..ocean.tiles import OceanTiles, TileLayout
+from ..scene import Sun
 
 log = logging.getLogger(__name__)
 
@@ -123,18 +123,20 @@ class OceanPass:
         self,
         ctx: moderngl.Context,
         programs: ProgramCache,
-        scene,
+        ocean: BakedOcean,
+        sun: Sun,
+        sky: moderngl.TextureCube | None,
         backend: str = "auto",
         look: OceanLook | None = None,
         measure: Callable[[object], float] | None = None,
     ) -> None:
-        """backend: "gpu", "cpu" or "auto" (time both, keep the faster: backend_choice.py);
-        measure(sim) -> ms replaces the timing of one backend's updates (tests)."""
-        self.ctx, self.scene = ctx, scene
+        """The baked ocean, the sun it glints with and the sky cube it reflects (None: a
+        uniform sky colour). backend: "gpu", "cpu" or "auto" (time both, keep the faster:
+        backend_choice.py); measure(sim) -> ms replaces the timing of one backend's updates."""
+        self.ctx, self.sun = ctx, sun
         self.look = look or OceanLook()
-        data = scene.bakeset.read(OceanData)
-        self.data = data
-        self.baked = load_spectrum(scene.bakeset.path(data.file), data)
+        self.data = data = ocean.data
+        self.baked = ocean.spectrum
         self.spectrum = self.baked  # the baked one under the runtime controls (see apply)
         self.controls: tuple[float, float | None] = (1.0, None)  # (amplitude, choppiness)
         self._baked_lost: np.ndarray | None = None
@@ -151,7 +153,7 @@ class OceanPass:
         self.program = programs.program("ocean_surface.glsl", "ocean_surface.glsl")
         self.vao = self.tiles.vertex_array(self.program)
         self.level = data.level
-        self.sky = scene.sky_cubemap
+        self.sky = sky
         if self.sky is None:
             log.warning("ocean: the scene has no sky cubemap; reflecting a uniform sky colour")
         self._dummy_cube = ctx.texture_cube((1, 1), 4, dtype="f2")
@@ -264,7 +266,7 @@ class OceanPass:
         p["u_view_proj"].write(gl_bytes(cam.view_proj))
         self._set(p, "u_camera", tuple(float(x) for x in position))
         self._set(p, "u_clip_plane", tuple(float(x) for x in frame.clip_plane))
-        sun = self.scene.sun
+        sun = self.sun
         self._set(p, "u_sun_dir", tuple(float(x) for x in sun.direction))
         self._set(p, "u_sun_irradiance", tuple(float(x) for x in sun.irradiance))
         self._set(p, "u_has_sky", self.sky is not None)

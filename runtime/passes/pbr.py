@@ -11,11 +11,12 @@ from ..environment import MAX_PROBES, Lighting
 from ..frame import Frame
 from ..gl_raw import RawGL
 from ..glsl import ProgramCache
-from ..lamp_shadows import bind_lamp_shadows, load_lamp_shadows
+from ..gltf_model import Light
+from ..lamp_shadows import LampShadows, bind_lamp_shadows
 from ..lightmap import UNIT as LIGHTMAP_UNIT
 from ..mathutil import gl_bytes
-from ..scene import MAX_LAMPS, Scene
-from ..shadow_map import bind_sun_shadow, load_shadow_map
+from ..scene import MAX_LAMPS, GpuPrimitive, Sun
+from ..shadow_map import ShadowMap, bind_sun_shadow
 
 TEXTURE_UNITS = ("base_color_tex", "metal_rough_tex", "normal_tex", "occlusion_tex")
 IBL_UNITS = {"u_brdf_lut": 4, "u_sky_specular": 5, "u_probe_specular0": 6, "u_probe_specular1": 7}
@@ -29,9 +30,24 @@ class PbrPass:
     name = "pbr"
 
     def __init__(
-        self, ctx: moderngl.Context, programs: ProgramCache, scene: Scene, raw: RawGL
+        self,
+        ctx: moderngl.Context,
+        programs: ProgramCache,
+        raw: RawGL,
+        *,
+        primitives: list[GpuPrimitive],
+        sun: Sun,
+        lamps: list[Light],
+        lighting: Lighting | None,
+        lightmap: moderngl.Texture | None,
+        shadow: ShadowMap | None,
+        lamp_shadows: LampShadows,
     ) -> None:
-        self.ctx, self.scene, self.raw = ctx, scene, raw
+        """What the scene loaded for this pass (runtime/scene.py): `lighting` None draws a
+        constant ambient, `lightmap` None the SH9 probes only, `shadow` None no sun shadow."""
+        self.ctx, self.raw = ctx, raw
+        self.primitives, self.sun, self.lamps = primitives, sun, lamps
+        self.lightmap, self.shadow, self.lamp_shadows = lightmap, shadow, lamp_shadows
         self.program = programs.program("pbr.glsl", "pbr.glsl")
         for unit, name in enumerate(TEXTURE_UNITS):
             self.program[name] = unit
@@ -43,7 +59,7 @@ class PbrPass:
         attrs = ("in_position", "in_normal", "in_tangent", "in_uv", "in_lightmap_uv")
         self.vaos = [
             ctx.vertex_array(self.program, [(p.vao_buffers[0], layout, *attrs)], p.vao_buffers[1])
-            for p in scene.primitives
+            for p in primitives
         ]
         # Depth pre-pass: the same vertex stage, no fragment work; the shading pass then runs
         # its (costly) fragment shader only where a surface is the nearest one.
@@ -55,24 +71,22 @@ class PbrPass:
                 p.vao_buffers[1],
                 skip_errors=True,  # only in_position is read
             )
-            for p in scene.primitives
+            for p in primitives
         ]
-        self.lamp_names = tuple(lamp.name for lamp in scene.lamps)
+        self.lamp_names = tuple(lamp.name for lamp in lamps)
         self.view: DebugView = find("full")
         self._set_lights(self.view)
-        self.shadow = load_shadow_map(ctx, scene.bakeset)  # None: no shadow step, shadows off
-        self.lamp_shadows = load_lamp_shadows(ctx, scene.bakeset, scene.lamps)
-        self.lighting: Lighting | None = scene.lighting  # None: no ibl step, constant ambient
+        self.lighting = lighting
         if self.lighting is not None:
             self._set_environment(self.lighting)
         # Lamps each primitive's box can be lit by, with and without the lamps' shadow cubes
         # (a lamp shadows everything beyond its cube's reach only while its cube is used).
-        n_lamps = len(scene.lamps)
+        n_lamps = len(lamps)
         self.all_lamps = (1 << n_lamps) - 1
         unshadowed = [float("inf")] * n_lamps
         self.lamp_masks = {
-            cubes: [lamp_mask(scene.lamps, reach, *prim.bounds) for prim in scene.primitives]
-            for cubes, reach in ((True, self.lamp_shadows.reach[:n_lamps]), (False, unshadowed))
+            cubes: [lamp_mask(lamps, reach, *prim.bounds) for prim in primitives]
+            for cubes, reach in ((True, lamp_shadows.reach[:n_lamps]), (False, unshadowed))
         }
 
     def _set_environment(self, lighting: Lighting) -> None:
@@ -108,7 +122,7 @@ class PbrPass:
 
     def _set_lights(self, view: DebugView) -> None:
         """The lights' uniforms; a light the debug view leaves out gets zero intensity."""
-        lamps = self.scene.lamps
+        lamps = self.lamps
         pos = np.zeros((MAX_LAMPS, 3))
         intensity = np.zeros((MAX_LAMPS, 3))
         direction = np.zeros((MAX_LAMPS, 3))
@@ -126,8 +140,8 @@ class PbrPass:
         p["u_lamp_intensity"].write(intensity.astype("f4").tobytes())
         p["u_lamp_dir"].write(direction.astype("f4").tobytes())
         p["u_lamp_cone"].write(cone.astype("f4").tobytes())
-        p["u_sun_dir"] = tuple(self.scene.sun.direction)
-        p["u_sun_irradiance"] = tuple(self.scene.sun.irradiance * view.sun)
+        p["u_sun_dir"] = tuple(self.sun.direction)
+        p["u_sun_irradiance"] = tuple(self.sun.irradiance * view.sun)
 
     def prepare(self, frame: Frame) -> None:
         pass
@@ -135,8 +149,6 @@ class PbrPass:
     def release(self) -> None:
         for vao in [*self.vaos, *self.depth_vaos]:
             vao.release()
-        if self.shadow is not None:
-            self.shadow.release()
 
     def draw(self, frame: Frame) -> None:
         """A reflected frame (frame.mirrored) flips the winding and leaves mirrors out: one
@@ -153,7 +165,7 @@ class PbrPass:
         p["u_ibl"] = bool(frame.settings.ibl and self.lighting is not None and view.indirect)
         if self.lighting is not None:
             self._bind_environment()
-        lightmap = self.scene.lightmap if frame.settings.lightmap else None
+        lightmap = self.lightmap if frame.settings.lightmap else None
         if lightmap is not None:
             lightmap.use(LIGHTMAP_UNIT)
         self.ctx.front_face = "cw" if frame.mirrored else "ccw"
@@ -162,7 +174,7 @@ class PbrPass:
         self.ctx.depth_func = "<="  # the pre-pass's own depths pass, anything behind them fails
         masks = self.lamp_masks[bool(frame.settings.lamp_shadows)]
         for index in drawn:
-            prim, vao = self.scene.primitives[index], self.vaos[index]
+            prim, vao = self.primitives[index], self.vaos[index]
             p["u_lamp_mask"] = masks[index] if frame.settings.fast_paths else self.all_lamps
             m = prim.material
             p["u_base_color"] = tuple(m.base_color)
@@ -196,7 +208,7 @@ class PbrPass:
         (with Settings.fast_paths) boxes wholly outside the view frustum are culled."""
         planes = frustum_planes(frame.camera.view_proj) if frame.settings.fast_paths else None
         drawn = []
-        for index, prim in enumerate(self.scene.primitives):
+        for index, prim in enumerate(self.primitives):
             if frame.mirrored and prim.is_mirror:
                 continue
             if planes is not None and box_outside_planes(planes, *prim.bounds):
@@ -213,7 +225,7 @@ class PbrPass:
         # when it believes that framebuffer bound, which raw binds elsewhere can make untrue.
         self.raw.ColorMask(0, 0, 0, 0)
         for index in drawn:
-            prim, vao = self.scene.primitives[index], self.depth_vaos[index]
+            prim, vao = self.primitives[index], self.depth_vaos[index]
             if prim.material.double_sided:
                 self.ctx.disable(moderngl.CULL_FACE)
             else:

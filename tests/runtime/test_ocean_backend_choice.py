@@ -10,11 +10,9 @@ import time
 
 import pytest
 
-from seacabin.runtime.glsl import ProgramCache
 from seacabin.runtime.ocean.backend_choice import choose_backend, time_updates
 from seacabin.runtime.panel import Stats, summary_lines
-from seacabin.runtime.passes.ocean import OceanPass
-from tests.runtime.test_ocean_pass import synthetic_scene
+from tests.runtime.test_ocean_pass import ocean_pass, synthetic_scene
 
 
 @pytest.fixture(scope="module")
@@ -29,9 +27,7 @@ def scene(module_ctx, tmp_path_factory):
 def test_auto_keeps_the_faster_backend(module_ctx, scene, caplog, gpu_ms, cpu_ms, want):
     timings = {"gpu": gpu_ms, "cpu": cpu_ms}
     caplog.set_level(logging.INFO, logger="seacabin.runtime.passes.ocean")
-    ocean = OceanPass(
-        module_ctx, ProgramCache(module_ctx), scene, measure=lambda sim: timings[sim.backend]
-    )
+    ocean = ocean_pass(module_ctx, scene, measure=lambda sim: timings[sim.backend])
     try:
         assert ocean.sim.backend == want
         assert ocean.backend_choice.ms == timings
@@ -52,7 +48,7 @@ def test_explicit_backend_is_not_measured(module_ctx, scene):
     def never(sim):
         raise AssertionError("measured although the backend was given")
 
-    ocean = OceanPass(module_ctx, ProgramCache(module_ctx), scene, backend="cpu", measure=never)
+    ocean = ocean_pass(module_ctx, scene, backend="cpu", measure=never)
     assert ocean.sim.backend == "cpu" and ocean.backend_choice.ms == {}
     ocean.release()
 

@@ -24,7 +24,7 @@ from seacabin.runtime.frame import Settings
 from seacabin.runtime.glsl import ProgramCache
 from seacabin.runtime.panel import OceanControls, Panel, Stats
 from seacabin.runtime.passes.ocean import OceanPass
-from tests.runtime.test_ocean_pass import synthetic_scene
+from tests.runtime.test_ocean_pass import ocean_pass, synthetic_scene
 
 T = 3.0  # s
 
@@ -35,7 +35,7 @@ def passes(module_ctx, tmp_path_factory):
     ctx.__enter__()
     scene = synthetic_scene(ctx, tmp_path_factory.mktemp("controls"), n=32)
     programs = ProgramCache(ctx)
-    out = {b: OceanPass(ctx, programs, scene, backend=b) for b in ("gpu", "cpu")}
+    out = {b: ocean_pass(ctx, scene, programs, backend=b) for b in ("gpu", "cpu")}
     assert out["gpu"].sim.backend == "gpu" and out["cpu"].sim.backend == "cpu"
     yield out
     for p in out.values():

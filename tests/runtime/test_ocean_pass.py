@@ -24,11 +24,12 @@ import pytest
 
 from seacabin.bake.pipeline import StepContext, StepResult
 from seacabin.bake.steps import ocean as ocean_step
-from seacabin.runtime.contract import MarkersData, SunMarker, encode
+from seacabin.runtime.contract import MarkersData, OceanData, SunMarker, encode
 from seacabin.runtime.frame import Camera, Frame, Settings
 from seacabin.runtime.gl import check_gl_error, create_headless_context
 from seacabin.runtime.glsl import ProgramCache
 from seacabin.runtime.mathutil import look_at, perspective
+from seacabin.runtime.ocean import BakedOcean, load_spectrum
 from seacabin.runtime.passes.ocean import OceanLook, OceanPass
 from seacabin.runtime.scene import Sun
 
@@ -108,11 +109,18 @@ def synthetic_scene(ctx, out_dir: Path, n: int = 64, sea: dict | None = None, sk
     sun_dir = sun_dir / np.linalg.norm(sun_dir)
     radiance = np.array([7.0, 6.3, 5.2]) if sun is None else np.asarray(sun[1])
     cube = sky_cubemap(ctx, 64, lambda d: sky_radiance(d, sun_dir)) if sky is True else sky
+    data = bakeset.read(OceanData)
     return SimpleNamespace(
-        bakeset=bakeset,
+        ocean=BakedOcean(data, load_spectrum(bakeset.path(data.file), data)),
         sun=Sun(sun_dir, radiance, 0.0),
         sky_cubemap=cube,
     )
+
+
+def ocean_pass(ctx, scene, programs: ProgramCache | None = None, **kwargs) -> OceanPass:
+    """The ocean pass over a synthetic scene, given what the renderer would give it."""
+    programs = programs or ProgramCache(ctx)
+    return OceanPass(ctx, programs, scene.ocean, scene.sun, scene.sky_cubemap, **kwargs)
 
 
 def horizon_camera(size, height=3.0, yaw_dir=(0.6, -0.8), pitch_deg=-6.0, fov_deg=60.0, far=4000.0):
@@ -195,7 +203,7 @@ def frames_dir(tmp_path_factory) -> Path:
 @pytest.fixture(scope="module")
 def sea_setup(ctx, tmp_path_factory):
     scene = synthetic_scene(ctx, tmp_path_factory.mktemp("ocean"), n=64)
-    ocean = OceanPass(ctx, ProgramCache(ctx), scene, backend="gpu")  # the GPU path, not timed
+    ocean = ocean_pass(ctx, scene, backend="gpu")  # the GPU path, not timed
     return scene, ocean
 
 
@@ -235,7 +243,7 @@ def _horizon_radiance(rays: np.ndarray, sun_dir) -> np.ndarray:
 
 def test_fog_fades_to_the_sky_horizon_not_a_constant(ctx, sea_setup, frames_dir):
     scene, _ = sea_setup
-    ocean = OceanPass(ctx, ProgramCache(ctx), scene, look=OceanLook(fog_density=0.05))
+    ocean = ocean_pass(ctx, scene, look=OceanLook(fog_density=0.05))
     size = (320, 180)
     cam = horizon_camera(size, pitch_deg=-12.0, yaw_dir=(0.95, 0.3))  # the sun just off frame
     img = render(ctx, ocean, cam, size, 0.0)
@@ -260,7 +268,7 @@ def test_flat_sea_reflects_schlick_fresnel(ctx, tmp_path):
         ctx, tmp_path, n=32, sea={"amplitude": 0.0}, sky=white, sun=([0, 1, 0], [0, 0, 0])
     )
     look = OceanLook(scatter=(0, 0, 0), sss=(0, 0, 0))
-    ocean = OceanPass(ctx, ProgramCache(ctx), scene, look=look)
+    ocean = ocean_pass(ctx, scene, look=look)
     size = (96, 64)
     cam = horizon_camera(size, height=2.0, pitch_deg=-35.0)
     img = render(ctx, ocean, cam, size, 0.0, Settings(fog=False))
@@ -296,7 +304,7 @@ def test_cpu_fallback_draws_the_same_frame(ctx, sea_setup):
     1e-3 of the mean radiance per pixel (float32 fields differ by ~1e-7 relative; the RGBA16F
     target rounds to 1e-3)."""
     scene, gpu = sea_setup
-    cpu = OceanPass(ctx, ProgramCache(ctx), scene, backend="cpu")
+    cpu = ocean_pass(ctx, scene, backend="cpu")
     assert cpu.sim.backend == "cpu" and gpu.sim.backend == "gpu"
     size = (160, 90)
     cam = horizon_camera(size)
@@ -323,10 +331,12 @@ def test_mirrored_frames_flip_the_winding(ctx, sea_setup):
 def test_a_bad_h0_file_names_itself(ctx, tmp_path):
     from seacabin.runtime.bakeset import BakedSetError
 
-    scene = synthetic_scene(ctx, tmp_path, n=16)
+    sea = {"level": 0.0, "extent": 100.0, "wind_speed": 8.0, "wind_direction": [1.0, 0.0]}
+    bakeset = bake_sea(tmp_path, sea, replace(ocean_step.Options(), n=16))
     (tmp_path / "ocean" / "h0.exr").write_bytes(b"not an exr")
+    data = bakeset.read(OceanData)
     with pytest.raises(BakedSetError, match="h0.exr.*make bake"):
-        OceanPass(ctx, ProgramCache(ctx), scene)
+        load_spectrum(bakeset.path(data.file), data)
 
 
 def test_mip_roughness_table_bounds(sea_setup):

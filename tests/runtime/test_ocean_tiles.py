@@ -25,9 +25,9 @@ from seacabin.runtime.frame import Frame, Settings
 from seacabin.runtime.gl import check_gl_error, create_headless_context
 from seacabin.runtime.glsl import ProgramCache
 from seacabin.runtime.ocean.tiles import TileLayout, instances, stitched_lattice, tile_mesh
-from seacabin.runtime.passes.ocean import OceanLook, OceanPass
+from seacabin.runtime.passes.ocean import OceanLook
 
-from .test_ocean_pass import horizon_camera, synthetic_scene
+from .test_ocean_pass import horizon_camera, ocean_pass, synthetic_scene
 
 CAMERAS = [(0.0, 0.0), (3.7, -11.2), (-41.0, 26.5), (1000.3, 2.0)]
 
@@ -104,7 +104,7 @@ def test_displaced_borders_coincide_on_the_gpu(gl, tmp_path):
     ctx = gl
     scene = synthetic_scene(ctx, tmp_path, n=32, sea={"extent": 60.0, "wind_speed": 10.0})
     programs = ProgramCache(ctx)
-    ocean = OceanPass(ctx, programs, scene, look=OceanLook(tile_quads=4))
+    ocean = ocean_pass(ctx, scene, programs, look=OceanLook(tile_quads=4))
     size = (64, 36)
     cam = horizon_camera(size)
     ocean.update(1.3)

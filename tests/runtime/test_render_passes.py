@@ -35,3 +35,14 @@ def test_no_pass_imports_the_renderer():
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.ImportFrom):
                 assert node.module not in ("renderer", "seacabin.runtime.renderer"), path
+
+
+def test_passes_get_their_pieces_not_the_scene():
+    """The scene loads; a pass draws with what it is handed and never reads the baked set."""
+    for path in PASSES.glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                names = {alias.name for alias in node.names}
+                assert not names & {"Scene", "BakedSet", "load_shadow_map", "load_ocean"}, path
+            if isinstance(node, ast.Attribute):
+                assert node.attr not in ("bakeset", "scene"), f"{path}: .{node.attr}"
