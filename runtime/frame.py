@@ -1,8 +1,8 @@
 """What every render pass receives each frame.
 
-A pass is a class in runtime/passes/<pass>.py constructed once as `Pass(ctx, programs, scene)`
-(`programs` is a runtime.glsl.ProgramCache, `scene` the loaded runtime.scene.Scene with the
-baked set and GPU resources) and called as `pass.draw(frame)` with the target framebuffer bound.
+A pass is a class in runtime/passes/<pass>.py constructed once as `Pass(ctx, programs, ...)`
+(`programs` is a runtime.glsl.ProgramCache; the rest are the GPU resources and records that
+runtime/scene.py loaded for it) and called as `pass.draw(frame)` with the target framebuffer bound.
 The mirror pass draws the other passes again with a reflected camera, so passes must read the
 camera, clip plane and winding from `frame`, never from globals.
 """
