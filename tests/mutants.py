@@ -669,6 +669,13 @@ MUTANTS = (
         (HDRI_WORLD,),
     ),
     Mutant(
+        "lightmap-hdri-disc-kept",
+        "bake/steps/lightmap.py",
+        "world, world_files = hdri_world.as_file_refs(hdri)",
+        'world, world_files = hdri_world.as_file_refs(hdri and dict(hdri, ibl=hdri["display"]))',
+        (LIGHTMAP_ONCE,),
+    ),
+    Mutant(
         "hdri-holes-keep-their-colour",
         "bake/hdri_world.py",
         "np.roll(pano, shift, axis=1) * keep, keep",
@@ -834,8 +841,31 @@ def _apply(copy: Path, mutant: Mutant) -> str | None:
     return None
 
 
+# The installed distribution maps seacabin.bake, .runtime and .blender_scripts to this checkout's
+# folders (pyproject.toml package-dir); the copy's own folders go first on PYTHONPATH under that
+# name, so `import seacabin.bake` in the copy loads the copy's (planted) code.
+PACKAGES = ("bake", "runtime", "blender_scripts")
+
+
+def _package_view(copy: Path) -> Path:
+    """A folder holding seacabin/<package> links to the copy's folders (a namespace package)."""
+    view = copy / ".mutant-packages"
+    (view / "seacabin").mkdir(parents=True, exist_ok=True)
+    for name in PACKAGES:
+        link = view / "seacabin" / name
+        if not link.exists():
+            link.symlink_to(copy / name, target_is_directory=True)
+    return view
+
+
+def copy_env(copy: Path) -> dict[str, str]:
+    """The environment in which Python run in `copy` imports seacabin from the copy."""
+    path = os.pathsep.join([str(_package_view(copy)), str(copy)])
+    return dict(os.environ, PYTHONPATH=path, PYTHONDONTWRITEBYTECODE="1")
+
+
 def _run_tests(copy: Path, tests: tuple[str, ...], timeout: float) -> tuple[int, str]:
-    env = dict(os.environ, PYTHONPATH=str(copy), PYTHONDONTWRITEBYTECODE="1")
+    env = copy_env(copy)
     cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests]
     try:
         proc = subprocess.run(
