@@ -112,6 +112,12 @@ def run(job: dict) -> dict:
     if "direct" in job["out"]:
         for ob in lights:  # the runtime's own direct light: not in the direct pass
             ob.hide_render = True
+        # The DIRECT pass keeps the light of the first hit alone, which a path of no bounce
+        # gives whole: next-event estimation plus the BSDF-sampled ray to the emitter or sky
+        # it reaches (MIS), both before any bounce. The bounces after it were traced and
+        # thrown away: 60% of the cabin's lightmap time (tests/bake/test_lightmap_light_once.py
+        # holds the pass to the sky's integral).
+        scene.cycles.max_bounces = 0
         _bake(scene, meshes, image, {"DIRECT"}, job["out"]["direct"])
         passes.finished()
         report(f"lightmap: direct sky and emission pass ({len(lights)} lights hidden)")

@@ -33,6 +33,8 @@ def good(tmp_path_factory):
 
 
 def _cli_command(blend, baked) -> list[str]:
+    """The CLI baking what the `good` fixture baked: the material half (`--only usd` runs usd
+    and the steps it needs, markers and scene), not the lighting steps that set never had."""
     return [
         sys.executable,
         "-m",
@@ -42,6 +44,8 @@ def _cli_command(blend, baked) -> list[str]:
         str(baked),
         "--profile",
         "preview",
+        "--only",
+        "usd",
     ]
 
 

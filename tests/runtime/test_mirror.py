@@ -33,7 +33,6 @@ import flip_evaluator
 import numpy as np
 import pytest
 
-from seacabin.bake.pipeline import bake
 from seacabin.runtime.bakeset import BakedSet
 from seacabin.runtime.frame import Camera, Settings
 from seacabin.runtime.gl import check_gl_error
@@ -41,6 +40,7 @@ from seacabin.runtime.gl_raw import GL_CLIP_DISTANCE0, GL_STENCIL_TEST
 from seacabin.runtime.headless import open_view, render_image
 from seacabin.runtime.mathutil import look_at, perspective
 from seacabin.runtime.passes.mirror import GLASS_IOR, GLASS_T0, SILVER_F0
+from tests.bake.scenes import bake
 
 SIZE = (320, 180)
 FIXTURE = Path(__file__).resolve().parents[1] / "fixtures" / "build_mirror_scene.py"
@@ -97,12 +97,18 @@ def _reflect_point(p) -> np.ndarray:
     return p
 
 
+# Every step but the lightmap: the oracles compare the renderer with itself from a reflected
+# camera, so where the diffuse indirect light comes from (lightmap or probes) changes none of
+# them, and the lightmap is the costliest step of this fixture.
+STEPS = ("markers", "scene", "shadow", "ocean", "sky", "probes", "brdf_lut", "ibl")
+
+
 @pytest.fixture(scope="module")
 def baked(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("mirror")
     blend = root / "mirror.blend"
     subprocess.run([sys.executable, str(FIXTURE), str(blend)], check=True, capture_output=True)
-    return bake(blend, root / "baked", profile="preview").scene_dir
+    return bake(blend, root / "baked", steps=STEPS).scene_dir
 
 
 @pytest.fixture(scope="module")
