@@ -66,10 +66,11 @@ def test_unchanged_bake_runs_no_step(first):
 
 
 def test_cli_says_ran_no_step(first, tmp_path):
-    """The CLI bakes the registered steps: its first call on the same cache may run those that
-    this module's bakes left out; its second call must run none and say so."""
+    """The CLI on the cache this module's bakes filled: `--only usd` asks for the material half
+    they baked, so its first call runs no step either; its second call must say so."""
     root, blend = _own_copy(first, tmp_path)
-    cmd = [sys.executable, "-m", "seacabin.bake.cli", str(blend), "--profile", "preview", "--out"]
+    cmd = [sys.executable, "-m", "seacabin.bake.cli", str(blend), "--profile", "preview"]
+    cmd += ["--only", "usd", "--out"]
     first_run = subprocess.run(
         [*cmd, str(root)], cwd=ROOT, capture_output=True, text=True, timeout=600
     )

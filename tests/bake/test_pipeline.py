@@ -4,6 +4,7 @@ folders of a killed step are cleaned up."""
 from __future__ import annotations
 
 import json
+import shutil
 
 from seacabin.bake.pipeline import STEP_NAMES, bake
 
@@ -18,9 +19,12 @@ def test_two_clean_bakes_give_identical_manifests(test_blend, baked_test_scene, 
     assert first == second
 
 
-def test_no_change_rebake_runs_nothing_and_cleans_killed_step_folders(test_blend, tmp_path):
+def test_no_change_rebake_runs_nothing_and_cleans_killed_step_folders(
+    test_blend, baked_test_scene, tmp_path
+):
+    # A copy of the session's clean bake of this .blend (cache, builds and the published link).
     root = tmp_path / "baked"
-    bake(test_blend, root, profile="preview")
+    shutil.copytree(baked_test_scene.parent, root, symlinks=True)
     stale = root / ".cache" / "test" / "scene" / ".tmp-killed"
     stale.mkdir(parents=True)
     (stale / "half.gltf").write_text("{")

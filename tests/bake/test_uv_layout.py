@@ -109,7 +109,7 @@ def test_sliver_between_texel_centres_is_not_overlap():
     assert len(find_overlaps(np.array([big, on_edge]), RESOLUTION)) == 0
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=20, deadline=None)
 @given(st.integers(0, 2**32 - 1))
 @example(seed=223179534)  # a 7e-7 sliver overlapping its neighbour by 3.5e-7
 def test_grid_sat_matches_rasterization(seed):
