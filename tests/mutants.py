@@ -676,6 +676,13 @@ MUTANTS = (
         (LIGHTMAP_ONCE,),
     ),
     Mutant(
+        "probes-hdri-disc-kept",
+        "bake/steps/probes.py",
+        "world, world_files = hdri_world.as_file_refs(hdri)",
+        'world, world_files = hdri_world.as_file_refs(hdri and dict(hdri, ibl=hdri["display"]))',
+        (LIGHTMAP_ONCE,),
+    ),
+    Mutant(
         "hdri-holes-keep-their-colour",
         "bake/hdri_world.py",
         "np.roll(pano, shift, axis=1) * keep, keep",

@@ -8,14 +8,15 @@ which the runtime adds itself:
 - sun and sky: the mean over the plane's texels equals the sky's E / pi on an upward normal,
   integrated in numpy from step `sky`'s Cycles panorama (env/sky.exr: cosine-weighted over the
   upper hemisphere, every pixel's solid angle), the term the runtime's probes would add.
-- an HDRI world (bake/hdri_world.py) holding a 3 deg sun disc where the lamp points: the mean
-  equals E / pi of the smooth sky the image was made from (integrated here in numpy from the
-  function, not from any baked file); the disc, had it stayed in the world, would add the
-  sun's 3 sin(30 deg) / pi = 0.48 a second time.
+- an HDRI world (bake/hdri_world.py) holding a 3 deg sun disc where the lamp points: the mean,
+  and the upper half of a probe's panorama 1 m above the plane, equal E / pi of the smooth sky
+  the image was made from (integrated here in numpy from the function, not from any baked
+  file); the disc, had it stayed in the world, would add the sun's 3 sin(30 deg) / pi = 0.48
+  a second time.
 Measured: sun only, every texel 0.0 (limit 0.005); with the sky, the three channels within 0.01%,
 0.16% and 0.09% of the panorama's integral (limit 2%: Monte Carlo noise at preview samples and
-the panorama's 256x128 resolution); HDRI: 0.68%, 0.63% and 0.53% low (with the disc left in
-the world: 137%, 97% and 73% high). Each case bakes in about 5 s.
+the panorama's 256x128 resolution); HDRI: lightmap 0.68%, 0.63% and 0.53% low, probe 0.54%,
+0.23% and 0.40% low (with the disc left in the world: lightmap 137%, 97% and 73% high). Each case bakes in about 5 s.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ from .scenes import bake, build_blend
 from .test_hdri_world import sky_radiance, synthetic_hdri, write_hdr
 
 pytestmark = pytest.mark.slow
-STEPS = ("markers", "scene", "sky", "lightmap")
+STEPS = ("markers", "scene", "sky", "probes", "lightmap")
 SUN_ONLY_LIMIT = 0.005
 SKY_TOLERANCE = 0.02
 
@@ -92,10 +93,14 @@ def test_an_hdri_world_lights_the_lightmap_without_its_disc(tmp_path):
     e, r = math.radians(30.0), math.radians(120.0)  # build_lightmap_scene.py's sun
     toward = (math.cos(e) * math.sin(r), math.sin(e), -math.cos(e) * math.cos(r))  # glTF axes
     image = write_hdr(tmp_path / "sky.hdr", synthetic_hdri(1024, toward, 3.0, 3.0))
-    _, manifest, lightmap = _baked(tmp_path, "--hdri", str(image))
+    root, manifest, lightmap = _baked(tmp_path, "--hdri", str(image), "--probe")
     assert manifest["steps"]["sky"]["data"]["sky_type"] == "ENVIRONMENT_TEXTURE"
     want = smooth_sky_irradiance_over_pi_up()
     texels = lightmap[_covered(lightmap)]
     assert len(texels) > 100
     got = texels.mean(0)
     assert np.all(np.abs(got - want) <= SKY_TOLERANCE * want), f"lightmap {got}, sky {want}"
+    (probe,) = manifest["steps"]["probes"]["data"]["probes"]
+    pano = read_exr(root / probe["file"], "probe", channels=3)
+    seen = sky_irradiance_over_pi_up(pano)
+    assert np.all(np.abs(seen - want) <= SKY_TOLERANCE * want), f"probe {seen}, sky {want}"
