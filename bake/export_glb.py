@@ -14,7 +14,8 @@ the sky it is lit by beside it as a Radiance .hdr.
   lines after GLTFLoader (README, "Export"): `material.lightMap` = the texture with
   `channel = 1`, `lightMapIntensity = intensity`; its shading then adds
   lightMap x intensity as irradiance E, and intensity = pi x scale because the baked lightmap
-  stores E / pi (the unit of the probes' SH9). Viewers that ignore extras skip it.
+  stores E / pi (the unit of the probes' SH9), times 683 when the lights are in lux and
+  candela (then E is in lux, like the sun's). Viewers that ignore extras skip it.
 - **Environment**: step `sky`'s IBL panorama (the sky and sea without the sun's disc, since the
   glTF's sun is a KHR_lights_punctual directional light: light counted once) as OUT.hdr,
   equirectangular RGBE, in the glTF lights' units (the lights are read by other viewers as
@@ -281,6 +282,9 @@ def _export_set(bakeset: BakedSet, glb: Path, hdr: Path, options: Options) -> di
         for texture in gltf.get("textures", []):
             source = texture.pop("source")
             texture.setdefault("extensions", {})[EXTENSION] = {"source": source}
+        # Light in the lights' units: with KHR_lights_punctual's lux and candela, every
+        # radiance the file carries (the .hdr, the lightmap) is W/(m^2 sr) x 683 too.
+        units = LUMENS_PER_WATT if lights_photometric(scene) else 1.0
         scale = None
         if lightmap_exr is not None:
             png = Path(tmp) / "lightmap.png"
@@ -314,7 +318,7 @@ def _export_set(bakeset: BakedSet, glb: Path, hdr: Path, options: Options) -> di
             ref = {
                 "index": len(gltf["textures"]) - 1,
                 "texCoord": lightmap.texcoord,
-                "intensity": math.pi * scale,
+                "intensity": math.pi * scale * units,
             }
             for m in sorted(lightmapped_materials(gltf)):
                 gltf["materials"][m].setdefault("extras", {})["lightmap"] = ref
@@ -322,9 +326,6 @@ def _export_set(bakeset: BakedSet, glb: Path, hdr: Path, options: Options) -> di
         gltf[key] = sorted(set(gltf.get(key, [])) | {EXTENSION})
     buffer.pop("uri")
     buffer["byteLength"] = len(blob.data)
-    units = 1.0
-    if lights_photometric(scene):
-        units = LUMENS_PER_WATT  # radiance in the lights' lm: W/(m^2 sr) x 683
     write_atomically(hdr, lambda tmp: write_hdr(tmp, sky_pixels * units))
     write_atomically(glb, lambda tmp: pack_glb(gltf, bytes(blob.data), tmp))
     summary = {

@@ -655,6 +655,13 @@ MUTANTS = (
         (GLB_THREE,),
     ),
     Mutant(
+        "glb-lightmap-radiometric",
+        "bake/export_glb.py",
+        '"intensity": math.pi * scale * units,',
+        '"intensity": math.pi * scale,',
+        (f"{GLB_THREE}::test_the_lightmap_lights_the_room_in_three_js",),
+    ),
+    Mutant(
         "glb-lightmap-intensity-without-pi",
         "bake/export_glb.py",
         '"intensity": math.pi * scale',

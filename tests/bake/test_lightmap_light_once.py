@@ -16,7 +16,8 @@ which the runtime adds itself:
 Measured: sun only, every texel 0.0 (limit 0.005); with the sky, the three channels within 0.01%,
 0.16% and 0.09% of the panorama's integral (limit 2%: Monte Carlo noise at preview samples and
 the panorama's 256x128 resolution); HDRI: lightmap 0.68%, 0.63% and 0.53% low, probe 0.54%,
-0.23% and 0.40% low (with the disc left in the world: lightmap 137%, 97% and 73% high). Each case bakes in about 5 s.
+0.23% and 0.40% low (with the disc left in the world: lightmap 137%, 97% and 73% high). Each
+case bakes in about 5 s.
 """
 
 from __future__ import annotations

@@ -38,13 +38,17 @@ CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
 PRESET = "table"
 SIZE = (320, 180)
 # Measured on the preview bake of the cabin (README, "Export for other viewers"): mean FLIP
-# 0.364 between three.js and seacabin-view (0.396 before the lux/candela light units), 0.535
-# with no environment exported.
+# 0.394 between three.js and seacabin-view (0.364 while the lightmap reached three.js 683x
+# too dim), 0.535 with no environment exported (before the lux/candela light units).
 FLIP_LIMIT = 0.45
 # Metal pixels (sRGB luminance): measured median 0.252 with the environment, 0.147 without
 # (the sun and lamps still light the kettle), 0.154 in seacabin-view (its probes hold the
 # dark room); near-black (< 0.05) 11% with the environment, 23% without, 7% in the viewer.
 METAL_MEDIAN_FLOOR = 0.20
+# The room lit by the lightmap alone, three.js over seacabin-view's indirect light (which adds
+# the probes' specular), lower half of the frame: measured 0.71; 0.0 with a radiometric
+# lightmap intensity under photometric lights.
+LIGHTMAP_RATIO = (0.4, 1.5)
 METAL_BLACK_MAX = 0.16
 LUMA = np.array([0.2126, 0.7152, 0.0722])
 
@@ -140,6 +144,7 @@ def three_render(
     exposure: float,
     mask: bool = False,
     exclude: tuple[str, ...] = (),
+    lightmap_only: bool = False,
 ) -> dict:
     """Render `view` of `glb` in Chromium; returns the page's report (errors, info)."""
     for name in ("index.html", "render.mjs"):
@@ -161,6 +166,8 @@ def three_render(
     if mask:
         query["mask"] = 1
         query["exclude"] = ",".join(exclude)
+    if lightmap_only:
+        query["lightmap_only"] = 1
     server = _serve(site)
     try:
         url = f"http://127.0.0.1:{server.server_port}/index.html?{urllib.parse.urlencode(query)}"
@@ -178,7 +185,7 @@ def three_render(
     return report
 
 
-def viewer_render(baked: Path, out: Path) -> None:
+def viewer_render(baked: Path, out: Path, debug_view: str = "full") -> None:
     cmd = [
         sys.executable,
         "-m",
@@ -196,6 +203,8 @@ def viewer_render(baked: Path, out: Path) -> None:
         "--no-ocean",
         "--no-mirror",
         "--no-fog",
+        "--debug-view",
+        debug_view,
     ]
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=600)
     assert proc.returncode == 0, proc.stderr[-2000:]
@@ -229,8 +238,11 @@ def renders(exported, baked_cabin, tmp_path_factory) -> dict:
     # The mirror is metal in the glTF; seacabin-view draws it as a planar reflection instead.
     mirrors = tuple(m.name for m in baked.read(MarkersData).mirrors)
     three_render(site, Path(exported["glb"]), None, view, tmp / "mask.png", ev, True, mirrors)
+    glb, hdr = Path(exported["glb"]), Path(exported["hdr"])
+    three_render(site, glb, hdr, view, tmp / "three_lightmap.png", ev, lightmap_only=True)
     viewer_render(baked_cabin, tmp / "viewer.png")
-    for name in ("three", "mask", "viewer"):
+    viewer_render(baked_cabin, tmp / "viewer_indirect.png", "indirect")
+    for name in ("three", "mask", "viewer", "three_lightmap", "viewer_indirect"):
         out[name] = _rgb(tmp / f"{name}.png")
         keep = ROOT / "out" / "glb_three"
         keep.mkdir(parents=True, exist_ok=True)
@@ -266,3 +278,18 @@ def test_metals_are_not_black(renders):
     )
     assert float(np.median(three)) > METAL_MEDIAN_FLOOR
     assert black < METAL_BLACK_MAX
+
+
+@pytest.mark.slow
+def test_the_lightmap_lights_the_room_in_three_js(renders):
+    """three.js lit by the lightmap alone (no sun, lamps or environment light) against
+    seacabin-view's indirect light (lightmap and probe specular): the mean sRGB luminance of
+    the frame's lower half, the room, within LIGHTMAP_RATIO of the viewer's. The lightmap's
+    intensity must carry the lights' units: with the lux and candela lights three.js is
+    exposed 683x lower, and a radiometric intensity leaves the room black (ratio 0.0)."""
+    half = SIZE[1] // 2
+    three = float((renders["three_lightmap"][half:] @ LUMA).mean())
+    viewer = float((renders["viewer_indirect"][half:] @ LUMA).mean())
+    print(f"lightmap alone, lower half: three.js {three:.4f}, viewer indirect {viewer:.4f}")
+    assert viewer > 0.02
+    assert LIGHTMAP_RATIO[0] < three / viewer < LIGHTMAP_RATIO[1]

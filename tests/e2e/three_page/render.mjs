@@ -3,7 +3,7 @@
 // scene.environment, the sun and lamps from KHR_lights_punctual, the lightmap from the
 // materials' extras.lightmap (bake/export_glb.py). Query: ?glb=&hdr=&w=&h=&view=(JSON preset)
 // &exposure=EV&mask=1 (white where a material is metallic, black elsewhere, unlit; the
-// meshes named in &exclude=a,b black too).
+// meshes named in &exclude=a,b black too) or &lightmap_only=1 (lit by the lightmap alone).
 import * as THREE from "three";
 import { GLTFLoader } from "three/addons/loaders/GLTFLoader.js";
 import { KTX2Loader } from "three/addons/loaders/KTX2Loader.js";
@@ -100,6 +100,11 @@ async function main() {
     cam.updateProjectionMatrix();
   }
   await Promise.all(jobs);
+  if (q.get("lightmap_only")) {
+    // The lightmap's light alone: no sun, no lamp, no environment light (the sky stays behind).
+    scene.environmentIntensity = 0;
+    scene.traverse((o) => { if (o.isLight) o.intensity = 0; });
+  }
   if (q.get("mask")) {
     // Metallic texels: metalness is ARM's blue channel times metalness; shown unlit.
     scene.background = new THREE.Color(0, 0, 0);
