@@ -135,10 +135,12 @@ def test_ctrl_c_mid_step_exits_130_in_one_line_and_leaves_nothing_behind(tmp_pat
             time.sleep(0.05)
         assert list(step_tmp.glob(".tmp-*")), "the step never started"
         proc.send_signal(signal.SIGINT)
-        _, err = proc.communicate(timeout=30)
+        # Longer than the step: a bake that ignored the interrupt ends with its step (exit
+        # 0, caught below) instead of timing out; a busy machine gets time to unwind.
+        _, err = proc.communicate(timeout=120)
     finally:
         proc.kill()
-    assert proc.returncode == 130
+    assert proc.returncode == 130, err[-2000:]
     assert err.strip().splitlines() == [
         "seacabin-bake: interrupted; the last published set is intact"
     ]
