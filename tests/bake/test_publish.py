@@ -114,6 +114,14 @@ def test_concurrent_bakes_of_one_and_of_two_scenes_never_lose_a_set(tmp_path):
     assert not leftovers
 
 
+def _interruptible() -> None:
+    """In the child before exec: SIGINT as a terminal gives it (default and unblocked). A
+    child inherits an ignored or blocked SIGINT, and something earlier in a full test run
+    leaves this process so (a failed run's child finished its step and published)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
 def test_ctrl_c_mid_step_exits_130_in_one_line_and_leaves_nothing_behind(tmp_path):
     root = tmp_path / "baked"
     blend = _blend(tmp_path / "src" / "cabin.blend", b"v1")
@@ -126,6 +134,7 @@ def test_ctrl_c_mid_step_exits_130_in_one_line_and_leaves_nothing_behind(tmp_pat
         stderr=subprocess.PIPE,
         text=True,
         env={**os.environ, "CHEAP_STEP_SECONDS": "60"},
+        preexec_fn=_interruptible,
     )
     step_tmp = root / ".cache" / "cabin" / "copy_blend"
     try:
