@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import signal
 import sys
 import time
 from collections.abc import Callable
@@ -121,6 +122,9 @@ def bake_main(args: argparse.Namespace) -> int:
             print(f"{PROG}: error: {where}: {exc.strerror or exc}", file=sys.stderr)  # noqa: T201
             return 2
         except KeyboardInterrupt:  # the step's and the publish's partial work is already gone
+            # A second Ctrl-C while this unwinds would kill the process by SIGINT instead of
+            # letting it exit 130 with its one line: the interrupt is taken once.
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
             progress.stop()
             print(f"{PROG}: interrupted; the last published set is intact", file=sys.stderr)  # noqa: T201
             return 130

@@ -1,11 +1,13 @@
 """A Cycles job: one Blender child run that can go to any machine, and the local way to run it.
 
-A step that has several independent Blender runs (one per probe, one per lightmap pass) gives
-them to `ctx.run_cycles` as CyclesJobs instead of calling run_blender_script itself, so that an
-executor can run them side by side on other machines (bake/dask_executor.py). A job names every
-file it reads (`inputs`, a file or a folder) and every file it writes (`outputs`); the JSON job
-refers to them only through `file_ref(name)`, which is resolved to wherever the files lie on the
-machine that runs it. Locally they are the step's own paths, so nothing is copied.
+A step that has several independent Blender runs (one per probe, material pass, lightmap pass
+or part of its atlas) gives them to `ctx.run_cycles` as CyclesJobs instead of calling
+run_blender_script itself, so that an executor can run them side by side on other machines
+(bake/dask_executor.py); `ctx.cycles_parallel` tells it how many the executor runs at once.
+A job names every file it reads (`inputs`, a file or a folder) and every file it writes
+(`outputs`); the JSON job refers to them only through `file_ref(name)`, which is resolved to
+wherever the files lie on the machine that runs it. Locally they are the step's own paths, so
+nothing is copied.
 """
 
 from __future__ import annotations

@@ -2,8 +2,9 @@
 
 Each step the pipeline submits becomes one Dask task; the pipeline submits a step as soon as its
 DEPENDS are met, so independent steps run on different workers at once. Inside a step, the
-independent Cycles jobs it hands to `ctx.run_cycles` (one per probe, one per lightmap pass)
-become tasks of their own, submitted from the step's task (`worker_client`, which frees the
+independent Cycles jobs it hands to `ctx.run_cycles` (a probe, a material pass, a lightmap
+pass or part of its atlas: `ctx.cycles_parallel` tells a step how many run at once) become
+tasks of their own, submitted from the step's task (`worker_client`, which frees the
 step's worker slot while it waits). Every task runs Blender as a child process of its worker.
 
 Nothing but bytes travels: a task gets the files it reads (the .blend snapshot, its inputs'
@@ -261,7 +262,8 @@ def run_step_task(
             worker.log_event(PROGRESS_TOPIC, {"step": task.name, "fraction": float(fraction)})
 
         cycles = DaskCycles(level)
-        ctx = StepContext(snapshot, task.scene, out, dep_results, progress, cycles)
+        slots = sum(worker.client.nthreads().values())  # Cycles jobs the cluster runs at once
+        ctx = StepContext(snapshot, task.scene, out, dep_results, progress, cycles, slots)
         # As a local bake logs them: the step's files by their place in the set, the .blend
         # by the client's snapshot (which the client's log then names by its source).
         logged = [(f"{out}/", ""), (str(out), task.name), *own.items()]

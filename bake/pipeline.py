@@ -64,6 +64,8 @@ class StepContext:
     progress: Callable[[float], None] = lambda fraction: None
     # Runs a list of CyclesJobs, side by side where the executor can (bake/cycles_jobs.py).
     run_cycles: Callable[..., list[dict]] = run_cycles_locally
+    # How many of them it runs at once: a step may split its Cycles work into that many jobs.
+    cycles_parallel: int = 1
 
 
 @dataclass

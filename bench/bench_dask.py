@@ -8,6 +8,13 @@ workers: a step starts when its DEPENDS have finished and holds a worker for its
 duration less its Cycles jobs), then its Cycles jobs take any free worker each; the step ends
 with its last job. Every task keeps the duration it had alone on this machine; transfers and
 start-up are not in it (the measured 2-worker bake shows what they cost here).
+
+On a cluster the lightmap's passes are baked in N parts of the atlas each and the material
+maps one pass per task, which the local timeline (one job per lightmap pass, one for all the
+material passes) does not show. So two replays bound the estimate: "whole", every local job as
+one task (no split: the lower bound), and "split", each lightmap pass as N tasks of 1/N its
+local time (a part's own start-up not counted: the upper bound). The material passes stay one
+task in both.
 """
 
 from __future__ import annotations
@@ -50,8 +57,9 @@ def _timed_bake(root: Path, scheduler: str | None) -> tuple[float, list[dict]]:
     return seconds, timeline
 
 
-def _graph(timeline: list[dict]) -> dict[str, dict]:
-    """step -> its own seconds, its Cycles jobs' seconds and its DEPENDS, from a timeline."""
+def _graph(timeline: list[dict], lightmap_parts: int = 1) -> dict[str, dict]:
+    """step -> its own seconds, its Cycles jobs' seconds and its DEPENDS, from a timeline;
+    each lightmap job as `lightmap_parts` jobs of an equal share of its time."""
     steps = {}
     for t in timeline:
         if t["task"].startswith("step "):
@@ -60,7 +68,9 @@ def _graph(timeline: list[dict]) -> dict[str, dict]:
             steps[name] = {"total": t["end"] - t["start"], "jobs": [], "depends": depends}
     for t in timeline:
         if not t["task"].startswith("step "):
-            steps[t["task"].split(" ")[0]]["jobs"].append(t["end"] - t["start"])
+            step, seconds = t["task"].split(" ")[0], t["end"] - t["start"]
+            parts = lightmap_parts if step == "lightmap" else 1
+            steps[step]["jobs"].extend([seconds / parts] * parts)
     for s in steps.values():
         s["own"] = max(s["total"] - sum(s["jobs"]), 0.0)
     return steps
@@ -115,13 +125,14 @@ def run() -> list[dict]:
     assert local_set == cluster_set, "the cluster baked other files than the local bake"
     steps = _graph(local_tl)
     estimates = {n: makespan(steps, n) for n in MACHINES}
+    split = {n: makespan(_graph(local_tl, n), n) for n in MACHINES}
     TIMELINE.write_text(
         json.dumps(
             {
                 "scene": BLEND.name,
                 "local": {"seconds": local_s, "tasks": local_tl},
                 "local:2": {"seconds": cluster_s, "tasks": cluster_tl},
-                "estimate_seconds_on_n_machines": estimates,
+                "estimate_seconds_on_n_machines": {"whole": estimates, "split": split},
             },
             indent=1,
         )
@@ -137,19 +148,19 @@ def run() -> list[dict]:
             "ratio": cluster_s / local_s,
         },
     ]
-    one = estimates[1]
-    for n in MACHINES[1:]:
-        rows.append(
-            {
-                "name": f"  estimated speed-up on {n} machines (task graph replay)",
-                "value": one / estimates[n],
-                "unit": "x",
-                "baseline": "1 machine replay",
-            }
-        )
+    for kind, replay in (("whole", estimates), ("split", split)):
+        for n in MACHINES[1:]:
+            rows.append(
+                {
+                    "name": f"  estimated speed-up on {n} machines (replay, lightmap {kind})",
+                    "value": estimates[1] / replay[n],
+                    "unit": "x",
+                    "baseline": "1 machine replay",
+                }
+            )
     rows.append(
         {
-            "name": "  critical path (longest chain of tasks)",
+            "name": "  critical path (longest chain of tasks, lightmap whole)",
             "value": makespan(steps, 10_000),
             "unit": "s",
             "baseline": "local",

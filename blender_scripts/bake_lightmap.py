@@ -14,8 +14,15 @@ Their sum is what a white Lambertian surface reflects, E / pi (Cycles' diffuse l
 radiance over albedo), the same unit as the probes' SH9 irradiance. Written as a float32 (h, w,
 3) .npy per pass, rows bottom first (Blender's pixel order).
 
-Job: {"blend", "gltf", "size", "samples", "margin", "seed", "threads", "sun", "sky_defaults",
-"sea", "world_map", "paths" (bake/steps/sky.py LightPaths), "out": {"indirect", "direct"}}.
+Part of the atlas: with "part": [k, n] the child bakes only the k-th of n groups of meshes
+(dealt out by their area in the atlas, so the groups cost about the same), the whole scene still
+lighting and shadowing them; the n parts' charts are disjoint and nothing is baked outside them
+(no bake margin: the parent fills the gaps), so their sum is the whole atlas, texel for texel
+what one child gives.
+
+Job: {"blend", "gltf", "size", "samples", "seed", "threads", "sun", "sky_defaults", "sea",
+"world_map", "paths" (bake/steps/sky.py LightPaths), "part": [k, n], "out": {"indirect",
+"direct"}}.
 """
 
 from __future__ import annotations
@@ -53,6 +60,30 @@ def _replace_geometry(scene, gltf: str) -> list:
     return sorted(meshes, key=lambda o: o.name)
 
 
+def _atlas_area(ob) -> float:
+    """The mesh's area in the lightmap atlas (UV units)."""
+    mesh = ob.data
+    mesh.calc_loop_triangles()
+    loops = np.empty(len(mesh.loop_triangles) * 3, np.int64)
+    mesh.loop_triangles.foreach_get("loops", loops)
+    uv = np.empty(len(mesh.loops) * 2, np.float64)
+    mesh.uv_layers[UV_NAME].data.foreach_get("uv", uv)
+    a, b, c = (uv.reshape(-1, 2)[loops].reshape(-1, 3, 2)[:, i] for i in range(3))
+    return float(0.5 * np.abs(np.cross(b - a, c - a)).sum())
+
+
+def _part(meshes: list, part: int, parts: int) -> list:
+    """The meshes of group `part` of `parts`: largest first, each to the lightest group."""
+    areas = {ob.name: _atlas_area(ob) for ob in meshes}
+    load, mine = [0.0] * parts, []
+    for ob in sorted(meshes, key=lambda o: (-areas[o.name], o.name)):
+        k = min(range(parts), key=lambda i: (load[i], i))
+        load[k] += areas[ob.name]
+        if k == part:
+            mine.append(ob)
+    return sorted(mine, key=lambda o: o.name)
+
+
 def _target_image(meshes, size: int):
     image = bpy.data.images.new(IMAGE, size, size, float_buffer=True, alpha=False)
     image.colorspace_settings.name = "Non-Color"
@@ -78,19 +109,25 @@ def _configure(scene, job: dict) -> None:
     if job.get("threads"):
         scene.render.threads_mode, scene.render.threads = "FIXED", int(job["threads"])
     bake = scene.render.bake
-    bake.margin, bake.margin_type = int(job["margin"]), "EXTEND"  # dilate across chart borders
+    # No margin: one part's would spill into the charts of another; the parent fills the gaps
+    # between charts from the nearest covered texel anyway (bake/steps/lightmap.py).
+    bake.margin = 0
     bake.target = "IMAGE_TEXTURES"
 
 
 def _bake(scene, meshes, image, pass_filter: set[str], path: str) -> None:
+    w, h = image.size
+    if not meshes:  # a part with no mesh (more parts than meshes): nothing of the atlas
+        np.save(path, np.zeros((h, w, 3), np.float32))
+        return
     bpy.ops.object.select_all(action="DESELECT")
     for ob in meshes:
         ob.select_set(True)
     bpy.context.view_layer.objects.active = meshes[0]
     bpy.ops.object.bake(type="DIFFUSE", pass_filter=pass_filter, uv_layer=UV_NAME, use_clear=True)
-    pixels = np.empty(image.size[0] * image.size[1] * 4, np.float32)
+    pixels = np.empty(w * h * 4, np.float32)
     image.pixels.foreach_get(pixels)
-    np.save(path, pixels.reshape(image.size[1], image.size[0], 4)[:, :, :3])
+    np.save(path, pixels.reshape(h, w, 4)[:, :, :3])
 
 
 def run(job: dict) -> dict:
@@ -102,13 +139,15 @@ def run(job: dict) -> dict:
         add_sea(scene.collection, job["sea"], (0.0, 0.0))
     _configure(scene, job)
     image = _target_image(meshes, int(job["size"]))
+    part, parts = (int(v) for v in job.get("part", (0, 1)))
+    baked = _part(meshes, part, parts) if parts > 1 else meshes
     lights = [ob for ob in scene.objects if ob.type == "LIGHT"]
     # The passes are independent: the parent may ask for one per child, to run them side by side.
     passes = CyclesPasses(len(job["out"]))
     if "indirect" in job["out"]:
-        _bake(scene, meshes, image, {"INDIRECT"}, job["out"]["indirect"])
+        _bake(scene, baked, image, {"INDIRECT"}, job["out"]["indirect"])
         passes.finished()
-        report(f"lightmap: indirect pass over {len(meshes)} meshes, {image.size[0]}² texels")
+        report(f"lightmap: indirect pass over {len(baked)} meshes, {image.size[0]}² texels")
     if "direct" in job["out"]:
         for ob in lights:  # the runtime's own direct light: not in the direct pass
             ob.hide_render = True
@@ -118,7 +157,7 @@ def run(job: dict) -> dict:
         # thrown away: 60% of the cabin's lightmap time (tests/bake/test_lightmap_light_once.py
         # holds the pass to the sky's integral).
         scene.cycles.max_bounces = 0
-        _bake(scene, meshes, image, {"DIRECT"}, job["out"]["direct"])
+        _bake(scene, baked, image, {"DIRECT"}, job["out"]["direct"])
         passes.finished()
         report(f"lightmap: direct sky and emission pass ({len(lights)} lights hidden)")
     return {"meshes": [ob.name for ob in meshes], "lights_hidden": [ob.name for ob in lights]}

@@ -25,9 +25,8 @@ import bpy
 import numpy as np
 from bake_proxy import BAKE_UV, localize, make_proxy, remove_proxy
 from job import report
+from material_passes import EMIT_PASSES, PASSES
 
-PASSES = ("base_color", "roughness", "metallic", "emission", "normal", "ao")
-EMIT_PASSES = ("base_color", "roughness", "metallic", "emission")
 _BSDFS = {"BSDF_PRINCIPLED", "BSDF_DIFFUSE", "BSDF_GLOSSY", "BSDF_METALLIC", "BSDF_SHEEN"}
 _CHANNEL_INPUT = {
     "BSDF_PRINCIPLED": {
@@ -241,10 +240,14 @@ def _setup_cycles(scene, threads: int, ao_distance: float):
 
 
 def bake_materials(
-    scene, objects, job: dict, on_pass: Callable[[], None] = lambda: None
+    scene,
+    objects,
+    job: dict,
+    on_pass: Callable[[], None] = lambda: None,
+    passes: tuple[str, ...] = PASSES,
 ) -> dict[str, dict[str, np.ndarray]]:
-    """Bake every used material; return material name -> pass -> top-down (H, W, C) float32,
-    plus 'coverage' (H, W) bool. `on_pass` is called after each of the len(PASSES) bakes."""
+    """Bake `passes` of every used material; return material name -> pass -> top-down
+    (H, W, C) float32, plus 'coverage' (H, W) bool. `on_pass` is called after each bake."""
     res = int(job["resolution"])
     world = _setup_cycles(scene, int(job.get("threads", 2)), float(job["ao_distance"]))
     warnings: dict[str, list[str]] = {}
@@ -258,7 +261,7 @@ def bake_materials(
     bpy.context.view_layer.objects.active = proxy
     blank = np.zeros(res * res * 4, np.float32)
     images = {t.material.name: t.image for t in targets}
-    for name in PASSES:
+    for name in passes:
         t0 = time.perf_counter()
         emit = name in EMIT_PASSES
         for t in targets:

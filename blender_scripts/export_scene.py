@@ -1,11 +1,13 @@
-"""Child job: validate the .blend, prepare its meshes, bake its materials, export glTF 2.0.
+"""Child job: validate the .blend, prepare its meshes, save them for the material bakes, export
+glTF 2.0.
 
-Job: {"blend", "out_dir", "maps_dir", "resolution", "samples", "ao_samples", "ao_distance",
-"padding", "merge_distance", "threads"}. Writes out_dir/scene.gltf + scene.bin (geometry with the
-UV map the maps were baked through as TEXCOORD_0, MikkTSpace tangents for it, and the lightmap
-atlas as TEXCOORD_1), and one .npz of
-baked planes per material into maps_dir; the parent turns those into textures and points the
-glTF materials at them (bake/steps/scene.py).
+Job: {"blend", "out_dir", "prepared", "resolution", "padding", "merge_distance",
+"lightmap_texels_per_metre", "lightmap_padding"}. Writes out_dir/scene.gltf + scene.bin
+(geometry with the UV map the maps are baked through as TEXCOORD_0, MikkTSpace tangents for
+it, and the lightmap atlas as TEXCOORD_1), and `prepared`: the .blend with the cleaned meshes,
+their bake UVs and their own materials, from which blender_scripts/bake_scene_maps.py bakes the
+material maps (one child per pass, or all passes in one; bake/steps/scene.py decides). The
+parent turns those maps into textures and points the glTF materials at them.
 
 Lights are exported in the units KHR_lights_punctual specifies (the exporter's SPEC mode, also
 its importer's default): the sun's intensity is its illuminance, E W/m² x 683 lm/W in lux, a
@@ -23,9 +25,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).parent))
 
 import bpy  # noqa: E402
-from bake_materials import PASSES, bake_materials, save_maps  # noqa: E402
 from contract import use_render_levels  # noqa: E402
-from job import CyclesPasses, JobError, main, open_blend, report  # noqa: E402
+from job import JobError, main, open_blend, progress, report  # noqa: E402
 from markers import read_markers  # noqa: E402
 from prepare_meshes import (  # noqa: E402
     GEOMETRY,
@@ -84,9 +85,11 @@ def run(job: dict) -> dict:
             objects, float(job["lightmap_texels_per_metre"]), int(job["lightmap_padding"]), blend
         )
     t2 = time.perf_counter()
-    passes = CyclesPasses(len(PASSES) + 1)  # the material bakes, then the glTF export
-    maps = bake_materials(scene, objects, job, passes.finished)
-    files = save_maps(maps, Path(job["maps_dir"]))
+    # The bakes open this copy: cleaned meshes, both UV maps, the materials as the .blend has
+    # them, and the images they read packed inside, since the copy may go to another machine.
+    bpy.ops.file.pack_all()
+    bpy.ops.wm.save_as_mainfile(filepath=job["prepared"], copy=True)
+    progress(0.5)
     t3 = time.perf_counter()
     plain_materials(objects)
     keep_only_bake_uv(objects)
@@ -103,14 +106,13 @@ def run(job: dict) -> dict:
         export_apply=True,
         export_import_convert_lighting_mode="SPEC",
     )
-    passes.finished()
     t4 = time.perf_counter()
     report(
         f"{len(objects)} meshes: open + cleanup {t1 - t0:.1f} s, UVs {t2 - t1:.1f} s, "
-        f"bake {t3 - t2:.1f} s, glTF export {t4 - t3:.1f} s"
+        f"saved for the bakes {t3 - t2:.1f} s, glTF export {t4 - t3:.1f} s"
     )
     meshes = {o.name: {"cleanup": cleanup[o.name], "uv": uv[o.name]} for o in objects}
-    return {"meshes": meshes, "maps": files, "lightmap_atlas": lightmap}
+    return {"meshes": meshes, "objects": [o.name for o in objects], "lightmap_atlas": lightmap}
 
 
 if __name__ == "__main__":

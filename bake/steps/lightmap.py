@@ -2,8 +2,9 @@
 
 The scene step gives every static mesh a second UV set (TEXCOORD_1): one xatlas atlas for the
 whole scene at the profile's texel density (bake/steps/scene.py `lightmap_texels_per_metre`).
-Here one Blender child (blender_scripts/bake_lightmap.py) bakes into that atlas, from the baked
-glTF's geometry and materials under the .blend's lights and the physical sky of step `sky`:
+Here Blender children (blender_scripts/bake_lightmap.py) bake into that atlas, from the baked
+glTF's geometry and materials under the .blend's lights and the physical sky of step `sky`, one
+per pass, and on a cluster one per pass and part of the atlas (`atlas_parts`):
   INDIRECT diffuse in the full scene + DIRECT diffuse with the sun lamp and lamps hidden,
 i.e. everything but the direct sun and lamp light that the runtime adds itself (light counted
 once, docs in the README's design notes).
@@ -51,7 +52,6 @@ MAP = LightmapData.FILE
 @dataclass(frozen=True)
 class Options:
     samples: int = 128  # Cycles samples per texel, per pass
-    margin: int = 2  # texels Cycles' bake extends each chart by (the fill below does the rest)
     denoise: bool = True  # OpenImageDenoise, lightmap filter
     seed: int = 1
     world_map: int = 256  # importance-map size for the world (a smooth sky, no disc)
@@ -66,6 +66,12 @@ class Options:
 
 
 PROFILES = {"preview": Options(samples=32), "final": Options()}
+
+
+def atlas_parts(parallel: int) -> int:
+    """Parts of the atlas per pass: the whole atlas where jobs run one at a time (each part
+    pays Blender's start, the glTF import and the scene's sync), else one part per slot."""
+    return max(1, parallel)
 
 
 def dilate_and_denoise(light: np.ndarray, denoise: bool) -> tuple[np.ndarray, float]:
@@ -107,30 +113,34 @@ def run(ctx: StepContext, options: Options) -> LightmapData | NoLightmapData:
             gltf=file_ref("scene", scene_data.gltf),
             size=size,
             samples=options.samples,
-            margin=options.margin,
             seed=options.seed,
             threads=options.threads,
             world_map=options.world_map,
             paths=asdict(options.paths),
         )
-        # One Blender run per pass: independent Cycles jobs an executor may run side by side.
+        # One Blender run per pass, and where the executor runs jobs side by side, per part of
+        # the atlas too: independent Cycles jobs (a part's charts are its own, see
+        # blender_scripts/bake_lightmap.py), summed here.
+        parts = atlas_parts(ctx.cycles_parallel)
         jobs = [
             CyclesJob(
                 "bake_lightmap",
-                dict(job, out={name: file_ref(name)}),
+                dict(job, part=[k, parts], out={name: file_ref(f"{name}-{k}")}),
                 inputs={"blend": Path(ctx.blend), "scene": scene.dir, **world_files},
-                outputs={name: Path(tmp) / f"{name}.npy"},
+                outputs={f"{name}-{k}": Path(tmp) / f"{name}-{k}.npy"},
                 source=Path(ctx.blend),
-                label=f"lightmap {name}",
+                label=f"lightmap {name}" + (f" part {k + 1}/{parts}" if parts > 1 else ""),
             )
             for name in passes
+            for k in range(parts)
         ]
         results = ctx.run_cycles(jobs, lambda f: ctx.progress(0.9 * f))
         result = results[0]
-        indirect, direct = (np.load(Path(tmp) / f"{k}.npy").astype(np.float32) for k in passes)
-    light = indirect + direct
-    if light.shape != (size, size, 3) or not np.isfinite(light).all():
-        raise BakeError(ctx.blend, f"the lightmap bake gave {light.shape} or non-finite texels")
+        baked = [np.load(job.outputs[name]) for job in jobs for name in job.outputs]
+    for plane in baked:
+        if plane.shape != (size, size, 3) or not np.isfinite(plane).all():
+            raise BakeError(ctx.blend, f"the lightmap bake gave {plane.shape} or non-finite texels")
+    light = np.sum(baked, axis=0, dtype=np.float32)  # indirect + direct, every part
     light, covered = dilate_and_denoise(np.maximum(light, 0.0), options.denoise)
     write_exr(ctx.out_dir / MAP, light[::-1])  # Blender's rows go bottom up; files top down
     log.info(

@@ -1,9 +1,12 @@
 """Step `scene`: the .blend as glTF 2.0 with baked PBR materials (scene.gltf, .bin, textures/).
 
-One child job (blender_scripts/export_scene.py) cleans the meshes (pymeshlab), gives the ones
-with unusable UVs a fresh layout (xatlas), bakes every material with Cycles (base colour,
-normal, roughness, metallic, AO) and exports the geometry. Here the baked planes are padded and
-written as PNGs (bake/arm.py) and the glTF materials are pointed at them (bake/gltf_materials.py).
+A first child job (blender_scripts/export_scene.py) cleans the meshes (pymeshlab), gives the
+ones with unusable UVs a fresh layout (xatlas), exports the geometry and saves the prepared
+meshes; then Cycles bakes every material from that copy (blender_scripts/bake_scene_maps.py:
+base colour, roughness, metallic, emission, normal, AO), all passes in one child, or one child
+per pass where the executor runs jobs side by side (`pass_groups`). Here the baked planes are
+padded and written as PNGs (bake/arm.py) and the glTF materials are pointed at them
+(bake/gltf_materials.py).
 
 Padding: every texel that no triangle covers takes the value of the nearest covered texel (an
 exact Euclidean nearest-texel fill, scipy's distance transform), so bilinear filtering and
@@ -20,10 +23,11 @@ from pathlib import Path
 
 import numpy as np
 
+from seacabin.blender_scripts.material_passes import PASSES
 from seacabin.runtime.contract import LightmapAtlas, MaterialFiles, SceneData
 
 from ..arm import write_arm_png, write_normal_png, write_srgb_png
-from ..blender import run_blender_script
+from ..cycles_jobs import CyclesJob, file_ref
 from ..errors import BakeError
 from ..gltf_materials import MaterialTextures, apply_baked_materials, fix_tangents
 from ..pipeline import StepContext
@@ -80,12 +84,12 @@ def _file_stem(name: str, taken: set[str]) -> str:
     return stem
 
 
-def write_textures(maps_dir: Path, maps: dict[str, str], out_dir: Path, bits: int) -> dict:
-    """The child's .npz planes -> textures/<material>_{base,normal,arm,emissive}.png."""
+def write_textures(maps: dict[str, dict[str, np.ndarray]], out_dir: Path, bits: int) -> dict:
+    """The children's planes per material -> textures/<material>_{base,normal,arm,emissive}.png."""
     textures: dict[str, MaterialTextures] = {}
     taken: set[str] = set()
     for mat in sorted(maps):
-        planes = dict(np.load(maps_dir / maps[mat]))
+        planes = dict(maps[mat])
         coverage = planes.pop("coverage")
         if not coverage.any():
             log.warning("material '%s' covers no texel; its textures are constants", mat)
@@ -119,30 +123,67 @@ def write_textures(maps_dir: Path, maps: dict[str, str], out_dir: Path, bits: in
     return textures
 
 
+def pass_groups(parallel: int) -> list[tuple[str, ...]]:
+    """The material passes as Cycles jobs: all in one child where jobs run one at a time
+    (each child pays Blender's start, the copy's load and the proxy), one child per pass where
+    the executor runs several side by side (a Dask cluster)."""
+    return [PASSES] if parallel <= 1 else [(name,) for name in PASSES]
+
+
 def run(ctx: StepContext, options: Options) -> SceneData:
     res = options.resolution
     if res < 1 or res & (res - 1):
         raise BakeError(f"bake/steps/{NAME}.py", f"resolution {res} is not a power of two")
     with tempfile.TemporaryDirectory(prefix="seacabin-maps-") as tmp:
-        job = {
-            "blend": str(ctx.blend),
-            "out_dir": str(ctx.out_dir),
-            "maps_dir": tmp,
+        prepared = Path(tmp) / "prepared.blend"
+        export = CyclesJob(
+            "export_scene",
+            {
+                "blend": file_ref("blend"),
+                "out_dir": file_ref("export"),
+                "prepared": file_ref("prepared"),
+                "resolution": res,
+                "padding": options.padding,
+                "merge_distance": options.merge_distance,
+                "lightmap_texels_per_metre": options.lightmap_texels_per_metre,
+                "lightmap_padding": options.lightmap_padding,
+            },
+            inputs={"blend": Path(ctx.blend)},
+            outputs={"export": ctx.out_dir, "prepared": prepared},
+            source=Path(ctx.blend),
+            label="scene export",
+        )
+        [result] = ctx.run_cycles([export], lambda f: ctx.progress(0.2 * f))
+        bake = {
+            "prepared": file_ref("prepared"),
+            "objects": result["objects"],
+            "maps_dir": file_ref("maps"),
             "resolution": res,
             "samples": options.samples,
             "ao_samples": options.ao_samples,
             "ao_distance": options.ao_distance,
-            "padding": options.padding,
-            "merge_distance": options.merge_distance,
             "threads": options.threads,
-            "lightmap_texels_per_metre": options.lightmap_texels_per_metre,
-            "lightmap_padding": options.lightmap_padding,
         }
-        result = run_blender_script(
-            "export_scene", job, Path(ctx.blend), progress=lambda f: ctx.progress(0.9 * f)
-        )
+        groups = pass_groups(ctx.cycles_parallel)
+        jobs = [
+            CyclesJob(
+                "bake_scene_maps",
+                dict(bake, passes=list(group)),
+                inputs={"prepared": prepared},
+                outputs={"maps": Path(tmp) / "maps" / "-".join(group)},
+                source=Path(ctx.blend),
+                label=f"material {'+'.join(group) if len(group) < len(PASSES) else 'maps'}",
+            )
+            for group in groups
+        ]
+        baked = ctx.run_cycles(jobs, lambda f: ctx.progress(0.2 + 0.7 * f))
+        planes: dict[str, dict[str, np.ndarray]] = {}
+        for job, maps in zip(jobs, baked, strict=True):
+            for mat, fname in maps["maps"].items():
+                with np.load(job.outputs["maps"] / fname) as npz:
+                    planes.setdefault(mat, {}).update(npz)
         ctx.progress(0.9)
-        textures = write_textures(Path(tmp), result["maps"], ctx.out_dir, options.bits)
+        textures = write_textures(planes, ctx.out_dir, options.bits)
     markers = ctx.deps["markers"].data if "markers" in ctx.deps else None
     atlas = result.get("lightmap_atlas")  # TEXCOORD_1, or None without lightmap UVs
     untextured = apply_baked_materials(ctx.out_dir / SceneData.GLTF, textures, markers)

@@ -22,6 +22,7 @@ from distributed import Client, LocalCluster
 
 from seacabin.bake import cli, pipeline
 from seacabin.bake.dask_executor import CYCLES_PREFIX, STEP_PREFIX
+from seacabin.blender_scripts.material_passes import PASSES
 
 from .dask_cli_bake import STEPS, small_renders
 from .dask_hooks import CorruptResultOnce, KillWorkerOnce
@@ -80,6 +81,32 @@ def test_two_workers_bake_the_local_files(probe_blend, local_bake, tmp_path):
     assert "seacabin-step-" not in log and ".tmp-" not in log and ".snapshot-" not in log, log
     assert manifest(tmp_path / "probe") == manifest(local_bake)
     assert snapshot(tmp_path / "probe") == snapshot(local_bake)
+
+
+def test_material_passes_and_lightmap_parts_are_tasks_of_their_own(cluster, tmp_path_factory):
+    """The scene step on the cluster: its export, then each material pass as its own Cycles
+    task (the local bake bakes all six in one child); the lightmap's two passes in two parts
+    of the atlas each (the local bake: one child per pass); the same files byte for byte."""
+    blend = build_blend("build_material_scene", tmp_path_factory.mktemp("mat") / "mat.blend")
+    local, remote = tmp_path_factory.mktemp("local-mat"), tmp_path_factory.mktemp("dask-mat")
+    steps = ("markers", "scene", "sky", "lightmap")
+    here = bake(blend, local, steps)
+    there = bake(blend, remote, steps, scheduler=cluster.scheduler_address)
+
+    def jobs(report, kind: str) -> list:
+        return sorted((t for t in report.timeline if t.label.startswith(kind)), key=str)
+
+    assert [t.label for t in jobs(here, "material")] == ["material maps"]
+    assert sorted(t.label for t in jobs(there, "material")) == sorted(
+        f"material {p}" for p in PASSES
+    )
+    assert len({t.where for t in jobs(there, "material")}) == 2  # both workers baked
+    assert [t.label for t in jobs(here, "lightmap")] == ["lightmap direct", "lightmap indirect"]
+    assert sorted(t.label for t in jobs(there, "lightmap")) == [
+        f"lightmap {p} part {k}/2" for p in ("direct", "indirect") for k in (1, 2)
+    ]
+    assert manifest(remote / "mat") == manifest(local / "mat")
+    assert snapshot(remote / "mat") == snapshot(local / "mat")
 
 
 def test_worker_killed_mid_render_is_retried(probe_blend, local_bake, cluster, tmp_path, caplog):

@@ -52,7 +52,7 @@ def test_every_profile_bakes_with_the_reference_paths(profile):
 
 def test_the_blender_child_sets_the_paths_on_cycles():
     paths = asdict(lightmap.Options().paths)
-    job = {"samples": 4, "seed": 1, "margin": 2, "paths": paths}
+    job = {"samples": 4, "seed": 1, "paths": paths}
     proc = subprocess.run(
         [sys.executable, "-c", _CONFIGURE, str(ROOT / "blender_scripts"), json.dumps(job)],
         capture_output=True,
