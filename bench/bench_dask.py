@@ -122,22 +122,18 @@ def run() -> list[dict]:
         cluster_s, cluster_tl = _timed_bake(Path(tmp) / "cluster", "local:2")
         local_set = json.loads((Path(tmp) / "local" / BLEND.stem / "manifest.json").read_text())
         cluster_set = json.loads((Path(tmp) / "cluster" / BLEND.stem / "manifest.json").read_text())
+    record = {
+        "scene": BLEND.name,
+        "local": {"seconds": local_s, "tasks": local_tl},
+        "local:2": {"seconds": cluster_s, "tasks": cluster_tl},
+    }
+    TIMELINE.write_text(json.dumps(record, indent=1) + "\n")  # kept if what follows fails
     assert local_set == cluster_set, "the cluster baked other files than the local bake"
     steps = _graph(local_tl)
     estimates = {n: makespan(steps, n) for n in MACHINES}
     split = {n: makespan(_graph(local_tl, n), n) for n in MACHINES}
-    TIMELINE.write_text(
-        json.dumps(
-            {
-                "scene": BLEND.name,
-                "local": {"seconds": local_s, "tasks": local_tl},
-                "local:2": {"seconds": cluster_s, "tasks": cluster_tl},
-                "estimate_seconds_on_n_machines": {"whole": estimates, "split": split},
-            },
-            indent=1,
-        )
-        + "\n"
-    )
+    record["estimate_seconds_on_n_machines"] = {"whole": estimates, "split": split}
+    TIMELINE.write_text(json.dumps(record, indent=1) + "\n")
     rows = [
         {"name": f"bake {BLEND.stem} preview, local", "value": local_s, "unit": "s"},
         {

@@ -172,7 +172,8 @@ def run(ctx: StepContext, options: Options) -> SceneData:
                 inputs={"prepared": prepared},
                 outputs={"maps": Path(tmp) / "maps" / "-".join(group)},
                 source=Path(ctx.blend),
-                label=f"material {'+'.join(group) if len(group) < len(PASSES) else 'maps'}",
+                # The timeline (bench/bench_dask.py) files a job under its label's first word.
+                label=f"scene material {'+'.join(group) if len(group) < len(PASSES) else 'maps'}",
             )
             for group in groups
         ]

@@ -96,11 +96,11 @@ def test_material_passes_and_lightmap_parts_are_tasks_of_their_own(cluster, tmp_
     def jobs(report, kind: str) -> list:
         return sorted((t for t in report.timeline if t.label.startswith(kind)), key=str)
 
-    assert [t.label for t in jobs(here, "material")] == ["material maps"]
-    assert sorted(t.label for t in jobs(there, "material")) == sorted(
-        f"material {p}" for p in PASSES
+    assert [t.label for t in jobs(here, "scene material")] == ["scene material maps"]
+    assert sorted(t.label for t in jobs(there, "scene material")) == sorted(
+        f"scene material {p}" for p in PASSES
     )
-    assert len({t.where for t in jobs(there, "material")}) == 2  # both workers baked
+    assert len({t.where for t in jobs(there, "scene material")}) == 2  # both workers baked
     assert [t.label for t in jobs(here, "lightmap")] == ["lightmap direct", "lightmap indirect"]
     assert sorted(t.label for t in jobs(there, "lightmap")) == [
         f"lightmap {p} part {k}/2" for p in ("direct", "indirect") for k in (1, 2)
