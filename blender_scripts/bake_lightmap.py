@@ -109,8 +109,8 @@ def _configure(scene, job: dict) -> None:
     if job.get("threads"):
         scene.render.threads_mode, scene.render.threads = "FIXED", int(job["threads"])
     bake = scene.render.bake
-    # No margin: one part's would spill into the charts of another; the parent fills the gaps
-    # between charts from the nearest covered texel anyway (bake/steps/lightmap.py).
+    # No margin: one part's would spill into the charts of another; the parent grows the same
+    # EXTEND margin over the summed parts and fills the rest (bake/steps/lightmap.py).
     bake.margin = 0
     bake.target = "IMAGE_TEXTURES"
 

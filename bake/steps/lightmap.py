@@ -9,9 +9,10 @@ per pass, and on a cluster one per pass and part of the atlas (`atlas_parts`):
 i.e. everything but the direct sun and lamp light that the runtime adds itself (light counted
 once, docs in the README's design notes).
 
-Then, in the parent: every texel no chart covers takes its nearest covered texel's value (the
-scene step's exact Euclidean fill), which dilates each chart across its border so bilinear taps
-there read the chart's own light, and keeps the denoiser from seeing black gaps; then
+Then, in the parent: the parts are summed; Blender's EXTEND bake margin is grown around the
+charts (2 texels, `extend_margin`); every texel still empty takes its nearest filled texel's
+value (the scene step's exact Euclidean fill), so bilinear taps at a chart's border read the
+chart's own light and the denoiser sees no black gaps; then
 OpenImageDenoise's lightmap filter (RT_LIGHTMAP, HDR; pyoidn: Cycles runs its OIDN on rendered
 frames only, bpy has no call for a baked image) removes the Monte Carlo noise.
 
