@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 import pyoidn
+from scipy import ndimage
 
 from seacabin.runtime.contract import LightmapData, NoLightmapData, SceneData, SkyData
 
@@ -76,7 +77,8 @@ def atlas_parts(parallel: int) -> int:
 
 
 MARGIN = 2  # texels of Blender's EXTEND bake margin, grown here (extend_margin)
-_NEIGHBOURS = [(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dy or dx]
+_WEIGHTS = np.array([[1, 2, 1], [2, 0, 2], [1, 2, 1]], np.float32)  # imbuf's, edges 2
+_CROSS = np.array([[0, 1, 0], [1, 0, 1], [0, 1, 0]], np.float32)
 
 
 def extend_margin(light: np.ndarray, filled: np.ndarray, passes: int) -> np.ndarray:
@@ -87,23 +89,13 @@ def extend_margin(light: np.ndarray, filled: np.ndarray, passes: int) -> np.ndar
     taps at chart borders better than the nearest texel alone (mean FLIP 0.006-0.009 lower on
     the cabin's presets)."""
     light, filled = light.copy(), filled.copy()
-    h, w = filled.shape
     for _ in range(passes):
-        lit = np.pad(light * filled[..., None], ((1, 1), (1, 1), (0, 0)))
-        has = np.pad(filled, 1).astype(np.float32)
-        acc = np.zeros_like(light)
-        wsum = np.zeros((h, w), np.float32)
-        edge = np.zeros((h, w), bool)
-        for dy, dx in _NEIGHBOURS:
-            weight = 1.0 if dy and dx else 2.0
-            window = (slice(1 + dy, 1 + dy + h), slice(1 + dx, 1 + dx + w))
-            acc += weight * lit[window]
-            wsum += weight * has[window]
-            if not (dy and dx):
-                edge |= has[window] > 0.0
-        grow = ~filled & edge
+        has = filled.astype(np.float32)
+        grow = ~filled & (ndimage.correlate(has, _CROSS, mode="constant") > 0.0)
         if not grow.any():
             break
+        wsum = ndimage.correlate(has, _WEIGHTS, mode="constant")
+        acc = ndimage.correlate(light * has[..., None], _WEIGHTS[..., None], mode="constant")
         light[grow] = acc[grow] / wsum[grow][:, None]
         filled |= grow
     return light

@@ -116,8 +116,8 @@ def test_concurrent_bakes_of_one_and_of_two_scenes_never_lose_a_set(tmp_path):
 
 def _interruptible() -> None:
     """In the child before exec: SIGINT as a terminal gives it (default and unblocked). A
-    child inherits an ignored or blocked SIGINT, and something earlier in a full test run
-    leaves this process so (a failed run's child finished its step and published)."""
+    child inherits an ignored or blocked SIGINT; one failed full run's child finished its step
+    and published as if it had inherited one (what earlier test might cause it: not found)."""
     signal.signal(signal.SIGINT, signal.SIG_DFL)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
