@@ -18,7 +18,7 @@ Part of the atlas: with "part": [k, n] the child bakes only the k-th of n groups
 (dealt out by their area in the atlas, so the groups cost about the same), the whole scene still
 lighting and shadowing them; the n parts' charts are disjoint and nothing is baked outside them
 (no bake margin: the parent fills the gaps), so their sum is the whole atlas, texel for texel
-what one child gives.
+what one child gives. A child joins the meshes it bakes into one object first (`_joined`).
 
 Job: {"blend", "gltf", "size", "samples", "seed", "threads", "sun", "sky_defaults", "sea",
 "world_map", "paths" (bake/steps/sky.py LightPaths), "part": [k, n], "out": {"indirect",
@@ -84,6 +84,22 @@ def _part(meshes: list, part: int, parts: int) -> list:
     return sorted(mine, key=lambda o: o.name)
 
 
+def _joined(meshes: list) -> list:
+    """The meshes to bake, as one object. Blender bakes selected objects one at a time and
+    Cycles syncs the whole scene for each: the cabin's 54 objects cost about 50 s a pass that
+    way, whatever the sample count. Their charts share one atlas and the join keeps UV maps by
+    name, so the one object bakes the same texels in one call (the material bakes' proxy,
+    bake_proxy.py, does the same for their passes)."""
+    if len(meshes) <= 1:
+        return meshes
+    bpy.ops.object.select_all(action="DESELECT")
+    for ob in meshes:
+        ob.select_set(True)
+    bpy.context.view_layer.objects.active = meshes[0]
+    bpy.ops.object.join()
+    return [meshes[0]]
+
+
 def _target_image(meshes, size: int):
     image = bpy.data.images.new(IMAGE, size, size, float_buffer=True, alpha=False)
     image.colorspace_settings.name = "Non-Color"
@@ -141,13 +157,15 @@ def run(job: dict) -> dict:
     image = _target_image(meshes, int(job["size"]))
     part, parts = (int(v) for v in job.get("part", (0, 1)))
     baked = _part(meshes, part, parts) if parts > 1 else meshes
+    names, count = [ob.name for ob in meshes], len(baked)
+    baked = _joined(baked)
     lights = [ob for ob in scene.objects if ob.type == "LIGHT"]
     # The passes are independent: the parent may ask for one per child, to run them side by side.
     passes = CyclesPasses(len(job["out"]))
     if "indirect" in job["out"]:
         _bake(scene, baked, image, {"INDIRECT"}, job["out"]["indirect"])
         passes.finished()
-        report(f"lightmap: indirect pass over {len(baked)} meshes, {image.size[0]}² texels")
+        report(f"lightmap: indirect pass over {count} meshes, {image.size[0]}² texels")
     if "direct" in job["out"]:
         for ob in lights:  # the runtime's own direct light: not in the direct pass
             ob.hide_render = True
@@ -160,7 +178,7 @@ def run(job: dict) -> dict:
         _bake(scene, baked, image, {"DIRECT"}, job["out"]["direct"])
         passes.finished()
         report(f"lightmap: direct sky and emission pass ({len(lights)} lights hidden)")
-    return {"meshes": [ob.name for ob in meshes], "lights_hidden": [ob.name for ob in lights]}
+    return {"meshes": names, "lights_hidden": [ob.name for ob in lights]}
 
 
 if __name__ == "__main__":

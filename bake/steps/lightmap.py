@@ -67,7 +67,9 @@ class Options:
     threads: int = 0  # 0: Cycles picks
 
 
-PROFILES = {"preview": Options(samples=32), "final": Options()}
+# 48 samples: at 32 the preview's noise, denoised into blotches a plank wide, left the cabin's
+# table view 0.151 from Cycles (mean FLIP), at 48 0.148 and 0.145 (seeds 1 and 2) for 4-10 s more.
+PROFILES = {"preview": Options(samples=48), "final": Options()}
 
 
 def atlas_parts(parallel: int) -> int:

@@ -55,7 +55,9 @@ class Options:
     patch_size: float = 250.0  # m, side of the large cascade's patch
 
 
-PROFILES = {"preview": Options(n=64), "final": Options(n=256)}
+# The preview draws the final's sea (N=256): at N=64 the cabin's window and table views measured
+# 0.007 and 0.006 further from Cycles (mean FLIP, bake/fidelity.py), and the step takes 0.4 s.
+PROFILES = {"preview": Options(), "final": Options()}
 
 
 def _sea_params(marker: SeaMarker, options: Options, where: Path) -> Options:

@@ -52,7 +52,11 @@ _SAFE = re.compile(r"[^A-Za-z0-9_.-]")
 @dataclass(frozen=True)
 class Options:
     width: int = 1024  # height is width / 2
-    samples: int = 128
+    # 32, as the preview: at 128 the final's two probes were 13% done after 4 minutes on 2 cores.
+    # 1024 x 512 at 32 samples puts as many samples per solid angle as 512 x 256 at 128, and
+    # the cube (512² faces) keeps its sharper mips; per pixel the denoised room probe is 7.9%
+    # off a 512-sample render where 128 samples were 5.6% off (256 x 128, measured).
+    samples: int = 32
     seed: int = 1
     denoise: bool = True  # OpenImageDenoise with albedo and normal passes
     # Cycles' default path limits; its default indirect clamp (10): only sun-through-glossy
@@ -69,7 +73,7 @@ class Options:
     adaptive_min_samples: int = 16  # before a pixel may stop (0: Cycles' own, 64 at 0.01)
 
 
-PROFILES = {"preview": Options(width=256, samples=32), "final": Options()}
+PROFILES = {"preview": Options(width=256), "final": Options()}
 
 
 def probe_file(name: str) -> str:

@@ -58,8 +58,10 @@ class Options:
     lightmap_padding: int = 2  # texels between charts (the lightmap bake dilates into them)
 
 
+# The preview's lightmap has the final's density (16 texels/m): at 10 texels/m the cabin's mirror
+# and table views measured 0.013 and 0.009 further from Cycles (mean FLIP, bake/fidelity.py).
 PROFILES = {
-    "preview": Options(resolution=256, ao_samples=16, padding=4, lightmap_texels_per_metre=10.0),
+    "preview": Options(resolution=512, ao_samples=16, padding=4),
     "final": Options(),
 }
 

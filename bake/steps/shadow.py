@@ -70,7 +70,9 @@ class Options:
     lamp_radius: float = 0.03
 
 
-PROFILES = {"preview": Options(size=1024, lamp_cube_size=256), "final": Options()}
+# The preview bakes the final's maps (2.5 s): with 1024² and 256² faces the cabin's table view
+# measured 0.003 further from Cycles (mean FLIP), for a frame about 5% cheaper on llvmpipe.
+PROFILES = {"preview": Options(), "final": Options()}
 MAX_LAMPS = 8  # runtime/scene.py MAX_LAMPS: the lamps the runtime lights with
 
 

@@ -41,7 +41,7 @@ def tilted(tmp_path_factory):
 
 def test_step_is_registered_after_scene():
     assert STEP_NAMES.index("shadow") > STEP_NAMES.index("scene")
-    assert shadow.PROFILES["preview"].size == 1024 and shadow.PROFILES["final"].size == 4096
+    assert shadow.PROFILES["preview"].size == shadow.PROFILES["final"].size == 4096
 
 
 def test_map_is_float32_single_channel(tilted):
