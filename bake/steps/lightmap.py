@@ -57,11 +57,17 @@ class Options:
     denoise: bool = True  # OpenImageDenoise, lightmap filter
     seed: int = 1
     world_map: int = 256  # importance-map size for the world (a smooth sky, no disc)
-    # The light paths of the probes and of the fidelity reference (Cycles' defaults, indirect
-    # clamped at 10): unclamped, a few paths per texel that find the sun or a lamp through the
-    # mirror, the chrome or the copper (caustics the runtime does not draw either) leave hot
-    # texels of up to 50x their neighbours that no denoiser removes at preview sample counts.
-    paths: sky_step.LightPaths = sky_step.LightPaths(clamp_indirect=10.0)
+    # The bounces of the probes and of the fidelity reference (Cycles' defaults), the indirect
+    # clamp lower: unclamped, a few paths per texel that find the sun or a lamp through the
+    # mirror, the chrome or the copper left texels of up to 50x their neighbours. At the
+    # reference's 10 the bedside lamp still left orange blotches a plank wide on the walls and
+    # ceiling (gone with the lamps hidden from this pass): it lights the inside of its shade
+    # about a hundred times brighter than the ceiling, and the rare bounce ray that finds it
+    # is a firefly the denoiser spreads. At 4 they are faint; the cabin's preview (48 samples)
+    # measured mean FLIP 0.118/0.135/0.136/0.148 -> 0.113/0.131/0.131/0.146 (interior, window,
+    # mirror, table), sun-shadowed bias +0.18/-0.18/-0.08/-0.30 -> +0.08/-0.22/-0.12/-0.33 EV
+    # (the clamped energy: 2 gave 0.111/0.129/0.129/0.145 and -0.34 EV on the table).
+    paths: sky_step.LightPaths = sky_step.LightPaths(clamp_indirect=4.0)
     sky: sky_step.SkyModel = sky_step.SkyModel()
     sea: sky_step.SeaSurface = sky_step.SeaSurface()
     threads: int = 0  # 0: Cycles picks

@@ -1,11 +1,14 @@
-"""The lightmap is baked with the light paths of the probes and of the fidelity reference.
+"""The lightmap is baked with the bounces of the probes and of the fidelity reference, and an
+indirect clamp that is set and no looser than theirs.
 
-Cycles' default indirect clamp (10) is part of what the fidelity harness calls the truth
-(bake/fidelity.py) and of what the probes hold (bake/steps/probes.py). An unclamped lightmap
-bake took, in the cabin's preview bake, paths that find the sun or a lamp through the mirror,
-the chrome or the copper: texels up to 51 (E / pi) among neighbours of 0.02 to 0.2, left by the
-denoiser as bright blotches on the ceiling and walls. Checked here: every profile's lightmap
-options carry the reference's paths, and the Blender child sets exactly those on Cycles.
+Cycles' default path limits and indirect clamp (10) are part of what the fidelity harness calls
+the truth (bake/fidelity.py) and of what the probes hold (bake/steps/probes.py). An unclamped
+lightmap bake took, in the cabin's preview bake, paths that find the sun or a lamp through the
+mirror, the chrome or the copper: texels up to 51 (E / pi) among neighbours of 0.02 to 0.2,
+left by the denoiser as bright blotches on the ceiling and walls; at 10 the bedside lamp's
+light off the inside of its shade still did (bake/steps/lightmap.py Options.paths). Checked
+here: every profile's lightmap options carry the reference's bounces and a clamp in (0, 10],
+and the Blender child sets exactly those on Cycles.
 """
 
 from __future__ import annotations
@@ -13,7 +16,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import pytest
@@ -45,9 +48,11 @@ print(json.dumps({
 @pytest.mark.parametrize("profile", sorted(lightmap.PROFILES))
 def test_every_profile_bakes_with_the_reference_paths(profile):
     paths = lightmap.PROFILES[profile].paths
-    assert paths == fidelity.Options().paths, "lightmap and fidelity reference paths differ"
-    assert paths == probes.PROFILES[profile].paths, "lightmap and probe paths differ"
-    assert paths.clamp_indirect > 0.0
+    reference = fidelity.Options().paths
+    bounces = replace(paths, clamp_indirect=reference.clamp_indirect)
+    assert bounces == reference, "lightmap and fidelity reference bounces differ"
+    assert reference == probes.PROFILES[profile].paths, "probe and reference paths differ"
+    assert 0.0 < paths.clamp_indirect <= reference.clamp_indirect
 
 
 def test_the_blender_child_sets_the_paths_on_cycles():
