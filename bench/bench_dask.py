@@ -116,19 +116,53 @@ def makespan(steps: dict[str, dict], workers: int) -> float:
     return max(finished.values())
 
 
+def compare_sets(local: Path, cluster: Path) -> dict[str, dict]:
+    """The files whose bytes differ between the two baked sets, and by how much. The same
+    bytes are expected of every file but two kinds, which are held to a tolerance instead:
+    the lightmap, whose atlas parts each join their own meshes into one object (Cycles then
+    draws other random paths per texel: the same estimate, other noise), so its mean must
+    agree within 5% (the cabin's preview: 2.5% apart; its indirect pass's mean alone spread
+    2.4% over seeds 1-3; a lost part would take tens of percent); and the 8-bit material maps,
+    within one step (at 512² one texel of the cabin's preview normal maps rounded the other
+    way when its pass was baked in its own child instead of after the others)."""
+    import numpy as np
+
+    from seacabin.runtime.image_read import read_float_image
+
+    a = json.loads((local / "manifest.json").read_text())["files"]
+    b = json.loads((cluster / "manifest.json").read_text())["files"]
+    assert sorted(a) == sorted(b), f"the sets hold other files: {sorted(set(a) ^ set(b))}"
+    out: dict[str, dict] = {}
+    for name in sorted(n for n in a if a[n] != b[n]):
+        x, y = read_float_image(local / name), read_float_image(cluster / name)
+        if name.endswith(".png"):
+            step = float(np.abs(x - y).max()) * 255.0
+            out[name] = {"max_8bit_steps": step, "texels": int((np.abs(x - y) > 0).any(-1).sum())}
+            out[name]["within"] = step <= 1.0 + 1e-3
+        elif name == "lightmap/lightmap.exr":
+            rel = abs(float(x.mean()) - float(y.mean())) / max(float(x.mean()), 1e-12)
+            out[name] = {"mean_relative_difference": rel, "within": rel <= 0.05}
+        else:
+            out[name] = {"within": False}
+    return out
+
+
 def run() -> list[dict]:
     with tempfile.TemporaryDirectory(prefix="seacabin-bench-dask-") as tmp:
         local_s, local_tl = _timed_bake(Path(tmp) / "local", None)
         cluster_s, cluster_tl = _timed_bake(Path(tmp) / "cluster", "local:2")
-        local_set = json.loads((Path(tmp) / "local" / BLEND.stem / "manifest.json").read_text())
-        cluster_set = json.loads((Path(tmp) / "cluster" / BLEND.stem / "manifest.json").read_text())
+        differences = compare_sets(
+            Path(tmp) / "local" / BLEND.stem, Path(tmp) / "cluster" / BLEND.stem
+        )
     record = {
         "scene": BLEND.name,
         "local": {"seconds": local_s, "tasks": local_tl},
         "local:2": {"seconds": cluster_s, "tasks": cluster_tl},
+        "files_that_differ": differences,
     }
     TIMELINE.write_text(json.dumps(record, indent=1) + "\n")  # kept if what follows fails
-    assert local_set == cluster_set, "the cluster baked other files than the local bake"
+    for name, diff in differences.items():
+        assert diff.get("within", False), f"the cluster baked another {name}: {diff}"
     steps = _graph(local_tl)
     estimates = {n: makespan(steps, n) for n in MACHINES}
     split = {n: makespan(_graph(local_tl, n), n) for n in MACHINES}
