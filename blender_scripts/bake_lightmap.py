@@ -17,8 +17,10 @@ radiance over albedo), the same unit as the probes' SH9 irradiance. Written as a
 Part of the atlas: with "part": [k, n] the child bakes only the k-th of n groups of meshes
 (dealt out by their area in the atlas, so the groups cost about the same), the whole scene still
 lighting and shadowing them; the n parts' charts are disjoint and nothing is baked outside them
-(no bake margin: the parent fills the gaps), so their sum is the whole atlas, texel for texel
-what one child gives. A child joins the meshes it bakes into one object first (`_joined`).
+(no bake margin: the parent fills the gaps), so their sum covers the whole atlas. A child joins
+the meshes it bakes into one object first (`_joined`); a part's object is then not the whole
+atlas's, and Cycles draws other random paths for its texels than one child does: the same
+estimate with other noise (bench/bench_dask.py compares the two).
 
 Job: {"blend", "gltf", "size", "samples", "seed", "threads", "sun", "sky_defaults", "sea",
 "world_map", "paths" (bake/steps/sky.py LightPaths), "part": [k, n], "out": {"indirect",

@@ -60,6 +60,7 @@ class Options:
 
 # The preview's lightmap has the final's density (16 texels/m): at 10 texels/m the cabin's mirror
 # and table views measured 0.013 and 0.009 further from Cycles (mean FLIP, bake/fidelity.py).
+# Its maps are 512²: at 256² the planks' grain is lost and the table view measured 0.006 further.
 PROFILES = {
     "preview": Options(resolution=512, ao_samples=16, padding=4),
     "final": Options(),
