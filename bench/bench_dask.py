@@ -26,8 +26,11 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 from seacabin.bake import pipeline
 from seacabin.bake.pipeline import bake
+from seacabin.runtime.image_read import read_float_image
 
 # SEACABIN_BENCH_DASK_BLEND=other.blend times another scene (a quicker one on a busy machine).
 BLEND = Path(
@@ -123,12 +126,8 @@ def compare_sets(local: Path, cluster: Path) -> dict[str, dict]:
     draws other random paths per texel: the same estimate, other noise), so its mean must
     agree within 5% (the cabin's preview: 2.5% apart; its indirect pass's mean alone spread
     2.4% over seeds 1-3; a lost part would take tens of percent); and the 8-bit material maps,
-    within one step (at 512² one texel of the cabin's preview normal maps rounded the other
-    way when its pass was baked in its own child instead of after the others)."""
-    import numpy as np
-
-    from seacabin.runtime.image_read import read_float_image
-
+    within one step (in one of two cluster bakes of the cabin's preview, one texel of one 512²
+    normal map was one step apart; the other bake matched to the byte)."""
     a = json.loads((local / "manifest.json").read_text())["files"]
     b = json.loads((cluster / "manifest.json").read_text())["files"]
     assert sorted(a) == sorted(b), f"the sets hold other files: {sorted(set(a) ^ set(b))}"
@@ -137,8 +136,8 @@ def compare_sets(local: Path, cluster: Path) -> dict[str, dict]:
         x, y = read_float_image(local / name), read_float_image(cluster / name)
         if name.endswith(".png"):
             step = float(np.abs(x - y).max()) * 255.0
-            out[name] = {"max_8bit_steps": step, "texels": int((np.abs(x - y) > 0).any(-1).sum())}
-            out[name]["within"] = step <= 1.0 + 1e-3
+            texels = int((x != y).any(-1).sum())
+            out[name] = {"max_8bit_steps": step, "texels": texels, "within": step <= 1.0 + 1e-3}
         elif name == "lightmap/lightmap.exr":
             rel = abs(float(x.mean()) - float(y.mean())) / max(float(x.mean()), 1e-12)
             out[name] = {"mean_relative_difference": rel, "within": rel <= 0.05}
