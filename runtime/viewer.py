@@ -166,6 +166,14 @@ class Viewer(mglw.WindowConfig):
             self.frame_times.append(frame_time)
         if self.frame_index == 0:
             log.info("viewer ready: first frame drawn at %dx%d", w, h)
+        # One line a frame with -v: bench/bench_moving.py reads the frame rate while moving.
+        log.debug(
+            "frame %d: %.1f ms since the last, scale %.3f, %s",
+            self.frame_index,
+            1000.0 * frame_time,
+            scale,
+            "moving" if moving else "still",
+        )
         self.frame_index += 1
 
     def _move(self, frame_time: float) -> None:
