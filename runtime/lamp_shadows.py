@@ -22,8 +22,11 @@ from .shadow_map import poisson_disk, read_depth_exr
 log = logging.getLogger(__name__)
 
 UNIT = 10  # above the PBR, IBL, sun shadow (8) and emissive (9) units
+BOUNDS_UNIT = 20  # above the sun shadow's depth bounds (runtime/shadow_map.py)
 MAX_LAMPS = 8  # runtime/shaders/lamp_shadow.glsl LAMP_SHADOW_MAX
 FILTER_TAPS = 16  # runtime/shaders/lamp_shadow.glsl LAMP_FILTER_TAPS
+MAX_ANGLE = 0.35  # runtime/shaders/lamp_shadow.glsl LAMP_MAX_ANGLE
+BOUNDS_SIZE = 16  # bounds texels per cube face side
 _NOTHING = 1.0e4  # metres, as bake/lamp_cubes.py EMPTY
 
 
@@ -36,16 +39,22 @@ class LampShadows:
     # MAX_LAMPS: metres beyond which lamp i's cube shadows everything (runtime/culling.py);
     # infinity for a lamp without a cube or one that sees nothing in some direction.
     reach: list[float] = field(default_factory=lambda: [np.inf] * MAX_LAMPS)
+    # (BOUNDS_SIZE, BOUNDS_SIZE, 6 * cubes) RG32F: cube_bounds of each cube; None: no fast path.
+    bounds: moderngl.TextureArray | None = None
 
     def release(self) -> None:
         self.faces.release()
+        if self.bounds is not None:
+            self.bounds.release()
 
 
 def _faces(ctx: moderngl.Context, faces: np.ndarray) -> moderngl.TextureArray:
-    """(layers, n, n) float32 rows in OpenGL order -> an R32F array, nearest, clamped."""
+    """(layers, n, n[, c]) float32 rows in OpenGL order -> an R32F (c channels) array, nearest,
+    clamped."""
     layers, n = faces.shape[0], faces.shape[1]
+    components = faces.shape[3] if faces.ndim == 4 else 1
     data = np.ascontiguousarray(faces, np.float32).tobytes()
-    tex = ctx.texture_array((n, n, layers), 1, data, dtype="f4")
+    tex = ctx.texture_array((n, n, layers), components, data, dtype="f4")
     tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
     tex.repeat_x = tex.repeat_y = False
     return tex
@@ -79,7 +88,77 @@ def load_lamp_shadows(ctx: moderngl.Context, bakeset: BakedSet, lamps: list) -> 
         if layer[i] >= 0:
             reach[i] = cube_reach(cubes[layer[i] // 6], 2 / n)
     faces = _faces(ctx, np.concatenate(cubes).reshape(-1, n, n))
-    return LampShadows(faces, layer, radius, 2 / n, reach)
+    bounds = None
+    if n % BOUNDS_SIZE == 0:
+        per_cube = [cube_bounds(c.reshape(6, n, n), BOUNDS_SIZE) for c in cubes]
+        bounds = _faces(ctx, np.concatenate(per_cube))
+    return LampShadows(faces, layer, radius, 2 / n, reach, bounds)
+
+
+def _face_directions(s: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """(6, *s.shape, 3) unit directions at face coordinates (s, t) in [0, 1] of each face, the
+    inverse of runtime/shaders/cube_face.glsl's rule (OpenGL 4.5 table 8.19)."""
+    sc, tc = 2.0 * s - 1.0, 2.0 * t - 1.0
+    one = np.ones_like(sc)
+    faces = [
+        (one, -tc, -sc),  # +X
+        (-one, -tc, sc),  # -X
+        (sc, one, tc),  # +Y
+        (sc, -one, -tc),  # -Y
+        (sc, -tc, one),  # +Z
+        (-sc, -tc, -one),  # -Z
+    ]
+    d = np.stack([np.stack(f, axis=-1) for f in faces])
+    return d / np.linalg.norm(d, axis=-1, keepdims=True)
+
+
+def _regions(n: int, cells: int) -> tuple[np.ndarray, np.ndarray]:
+    """Centre directions (6 * cells², 3) of a cells x cells grid on each face of an n² cube, and
+    each cell's angular radius: the largest angle from its centre to its corners (a cell is
+    convex and a cone's cross-section with the face plane is too, so its corners bound it)."""
+    edges = np.arange(cells + 1) / cells
+    mid = (np.arange(cells) + 0.5) / cells
+    t, s = np.meshgrid(mid, mid, indexing="ij")
+    centre = _face_directions(s, t).reshape(-1, 3)
+    radius = np.zeros(len(centre))
+    for dj in (0, 1):
+        for di in (0, 1):
+            tc, sc = np.meshgrid(edges[dj : cells + dj], edges[di : cells + di], indexing="ij")
+            corner = _face_directions(sc, tc).reshape(-1, 3)
+            cos = np.clip(np.sum(centre * corner, axis=1), -1.0, 1.0)
+            radius = np.maximum(radius, np.arccos(cos))
+    return centre, radius
+
+
+def cube_bounds(cube: np.ndarray, cells: int, tile: int = 8) -> np.ndarray:
+    """(6 * cells, cells, cells, 2) float32: for each bounds cell, the min and max distance
+    stored in any texel a lamp_visibility tap (lamp_shadow.glsl) can read for a receiver whose
+    lamp direction lies in the cell.
+
+    A tap looks along dir + T o.x + B o.y with |o| <= MAX_ANGLE, so within atan(MAX_ANGLE) of
+    dir; dir lies within the cell's radius of its centre, and the texel the tap reads lies in
+    a tile of `tile`² texels within that tile's radius of its centre. A tile enters a cell's
+    bounds when the angle between the centres is at most the sum of the three (conservative,
+    so the shader's early-outs are exact). Numpy: for 512² faces, 16² cells, about 0.3 s.
+    """
+    faces, n, _ = cube.shape
+    tile = min(tile, n)
+    if n % tile or n % cells:
+        raise ValueError(f"cube faces of {n}² do not split into {cells}² cells of {tile}² tiles")
+    k = n // tile
+    tiles = cube.reshape(6, k, tile, k, tile)
+    lo, hi = tiles.min(axis=(2, 4)).reshape(-1), tiles.max(axis=(2, 4)).reshape(-1)
+    tile_dir, tile_radius = _regions(n, k)
+    cell_dir, cell_radius = _regions(n, cells)
+    reach = np.arctan(MAX_ANGLE) + 1e-4  # radians, and a margin for the shader's rounding
+    out = np.empty((len(cell_dir), 2), np.float32)
+    for start in range(0, len(cell_dir), 64):
+        d = cell_dir[start : start + 64]
+        angle = np.arccos(np.clip(d @ tile_dir.T, -1.0, 1.0))
+        near = angle <= (cell_radius[start : start + 64, None] + reach + tile_radius[None, :])
+        out[start : start + 64, 0] = np.where(near, lo[None, :], np.inf).min(axis=1)
+        out[start : start + 64, 1] = np.where(near, hi[None, :], -np.inf).max(axis=1)
+    return out.reshape(6, cells, cells, 2)
 
 
 def cube_reach(cube: np.ndarray, texel_angle: float) -> float:
@@ -96,7 +175,9 @@ def cube_reach(cube: np.ndarray, texel_angle: float) -> float:
     return (far + 0.01) / (1.0 - 4.0 * texel_angle)
 
 
-def bind_lamp_shadows(program: moderngl.Program, shadows: LampShadows, enabled: bool) -> None:
+def bind_lamp_shadows(
+    program: moderngl.Program, shadows: LampShadows, enabled: bool, fast_paths: bool = True
+) -> None:
     if program.get("u_lamp_layer", None) is None:
         return
     shadows.faces.use(UNIT)
@@ -106,3 +187,7 @@ def bind_lamp_shadows(program: moderngl.Program, shadows: LampShadows, enabled: 
     program["u_lamp_radius"].write(np.array(shadows.radius, "f4").tobytes())
     program["u_lamp_texel_angle"] = shadows.texel_angle
     program["u_lamp_poisson"].write(poisson_disk()[:FILTER_TAPS].tobytes())
+    program["u_lamp_bounds_on"] = shadows.bounds is not None and fast_paths
+    # Some array bound either way: a sampler left on unit 0 (a 2D texture) fails every draw.
+    (shadows.bounds or shadows.faces).use(BOUNDS_UNIT)
+    program["u_lamp_bounds"] = BOUNDS_UNIT

@@ -161,7 +161,9 @@ class PbrPass:
         p["u_ambient"] = (frame.settings.ambient * view.indirect,) * 3
         p["u_debug_channel"] = view.channel
         bind_sun_shadow(p, self.shadow, frame.settings)
-        bind_lamp_shadows(p, self.lamp_shadows, frame.settings.lamp_shadows)
+        bind_lamp_shadows(
+            p, self.lamp_shadows, frame.settings.lamp_shadows, frame.settings.fast_paths
+        )
         p["u_ibl"] = bool(frame.settings.ibl and self.lighting is not None and view.indirect)
         if self.lighting is not None:
             self._bind_environment()

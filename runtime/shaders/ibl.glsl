@@ -69,29 +69,32 @@ vec3 ibl_diffuse_albedo(vec3 base_color, float metallic, vec3 spec_albedo) {
     return (1.0 - spec_albedo) * (1.0 - metallic) * base_color;
 }
 
-// All of IBL for a glTF metallic-roughness surface: outgoing radiance. ao multiplies diffuse
-// and, through ibl_specular_occlusion, specular. sh_diffuse = 0 leaves the diffuse part out
-// (a lightmapped surface: runtime/shaders/pbr.glsl adds the lightmap's instead).
-vec3 ibl_shade(vec3 n, vec3 v, vec3 base_color, float metallic, float roughness, float ao,
-               vec3 sh[9], samplerCube specular, float levels, sampler2D lut, vec3 lookup_dir,
-               float sh_diffuse) {
+// The split-sum factors of a glTF metallic-roughness surface that no probe changes: its
+// specular albedo F0 A + B, the specular occlusion from ao, and the diffuse albedo. Computed
+// once a pixel; the light they multiply is blended over the probes and the sky (pbr.glsl),
+// which is the same sum as blending whole shaded results, since shading is linear in light.
+struct IblSurface {
+    vec3 spec_albedo;
+    float spec_occlusion;
+    vec3 diffuse_albedo;
+};
+
+IblSurface ibl_surface(vec3 n, vec3 v, vec3 base_color, float metallic, float roughness,
+                       float ao, sampler2D lut) {
     float NdotV = clamp(dot(n, v), 1e-4, 1.0);
     vec3 f0 = mix(vec3(0.04), base_color, metallic);
     vec2 ab = ibl_brdf_lut(lut, NdotV, roughness);
-    vec3 spec_albedo = f0 * ab.x + ab.y;
-    vec3 diffuse = sh_diffuse * ibl_diffuse_albedo(base_color, metallic, spec_albedo)
-                 * ibl_sh9_irradiance(sh, n) * ao;
-    vec3 spec = ibl_prefiltered(specular, lookup_dir, roughness, levels) * spec_albedo
-              * ibl_specular_occlusion(NdotV, ao, roughness);
-    return diffuse + spec;
+    IblSurface s;
+    s.spec_albedo = f0 * ab.x + ab.y;
+    s.spec_occlusion = ibl_specular_occlusion(NdotV, ao, roughness);
+    s.diffuse_albedo = ibl_diffuse_albedo(base_color, metallic, s.spec_albedo);
+    return s;
 }
 
-// Diffuse light from a lightmap texel (E / pi, occlusion already in it: no ao).
-vec3 ibl_lightmap_diffuse(vec3 n, vec3 v, vec3 base_color, float metallic, float roughness,
-                          sampler2D lut, vec3 lightmap) {
-    vec3 f0 = mix(vec3(0.04), base_color, metallic);
-    vec2 ab = ibl_brdf_lut(lut, clamp(dot(n, v), 1e-4, 1.0), roughness);
-    return ibl_diffuse_albedo(base_color, metallic, f0 * ab.x + ab.y) * lightmap;
+// Outgoing radiance of that surface under prefiltered radiance `prefiltered` along its
+// reflection and diffuse light `irradiance` (E / pi, occlusion already applied).
+vec3 ibl_shade(IblSurface s, vec3 prefiltered, vec3 irradiance) {
+    return s.diffuse_albedo * irradiance + prefiltered * s.spec_albedo * s.spec_occlusion;
 }
 
 #ifdef IBL_EVAL_KERNEL

@@ -23,6 +23,10 @@ uniform int u_lamp_layer[LAMP_SHADOW_MAX];           // first layer of lamp i's 
 uniform float u_lamp_radius[LAMP_SHADOW_MAX];        // metres
 uniform float u_lamp_texel_angle;                    // radians per cube texel (2 / size)
 uniform vec2 u_lamp_poisson[LAMP_FILTER_TAPS];       // unit disk, centre first
+// Per cell of each cube face (runtime/lamp_shadows.py cube_bounds), the (min, max) distance
+// in any texel a search tap can read for a receiver whose direction lies in the cell.
+uniform bool u_lamp_bounds_on;
+uniform sampler2DArray u_lamp_bounds;
 
 // Distance (m) from the lamp to the first surface along direction r, from its cube's layers.
 float lamp_distance(int first_layer, vec3 r) {
@@ -42,8 +46,18 @@ float lamp_visibility(int i, vec3 lamp_pos, vec3 world, vec3 Ng) {
     vec3 helper = abs(dir.y) < 0.9 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0);
     vec3 T = normalize(cross(helper, dir));
     vec3 B = cross(dir, T);
-    mat2 rot = shadow_rotation();
     float R = u_lamp_radius[i];
+    if (u_lamp_bounds_on) {
+        // Exact early-outs, the answers the taps below would give: every tap reads s >= ref
+        // (no blocker: lit), or every tap reads s <= max < ref inside its cone, whose test
+        // R (1/s - 1/dr) + texel >= |o| holds for the largest |o| at the largest s (umbra).
+        vec3 c = cube_face_coord(dir);
+        vec2 b = texture(u_lamp_bounds, vec3(c.xy, float(layer) + c.z)).rg;
+        if (b.x >= ref) return 1.0;
+        float cone = R * (1.0 / b.y - 1.0 / dr) + u_lamp_texel_angle;
+        if (b.y < ref && cone >= LAMP_MAX_ANGLE * 1.001) return 0.0;
+    }
+    mat2 rot = shadow_rotation();
 
     float blocker_sum = 0.0;
     float blockers = 0.0;

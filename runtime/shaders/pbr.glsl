@@ -122,37 +122,59 @@ float probe_influence(vec3 p, int i) {
     return 1.0 - smoothstep(0.0, u_probe_margin, length(outside));
 }
 
-vec3 probe_light(int i, vec3 N, vec3 V, vec3 base, float metallic, float roughness, float ao,
-                 vec3 R, float sh_diffuse) {
-    vec3 sh[9];
-    for (int k = 0; k < 9; ++k) sh[k] = u_probe_sh[9 * i + k];
-    vec3 dir = ibl_box_project(v_world, R, u_probe_pos[i], u_probe_min[i], u_probe_max[i]);
-    if (i == 0)
-        return ibl_shade(N, V, base, metallic, roughness, ao, sh, u_probe_specular0,
-                         u_probe_levels[0], u_brdf_lut, dir, sh_diffuse);
-    return ibl_shade(N, V, base, metallic, roughness, ao, sh, u_probe_specular1,
-                     u_probe_levels[1], u_brdf_lut, dir, sh_diffuse);
+// Weights of the probes at the point, in order of precedence, each taking its influence of
+// what the ones before it left (the first probe whose box holds the point takes all of it);
+// returns what is left for the sky. Constant loop bounds: the compiler unrolls them, so the
+// uniform arrays are indexed by constants (llvmpipe gathers per pixel otherwise).
+float probe_weights(out float w[MAX_PROBES]) {
+    float left = 1.0;
+    for (int i = 0; i < MAX_PROBES; ++i) {
+        w[i] = i < u_probe_count ? left * probe_influence(v_world, i) : 0.0;
+        left -= w[i];
+    }
+    return left;
 }
 
-// Split-sum IBL from the probes in order of precedence, each taking its influence of what the
-// ones before it left (the first probe whose box holds the point takes all of it), and the sky
-// for the rest.
-vec3 image_based_light(vec3 N, vec3 V, vec3 base, float metallic, float roughness, float ao,
-                       float sh_diffuse) {
-    vec3 R = ibl_dominant_direction(N, reflect(-V, N), roughness);
-    vec3 light = vec3(0.0);
-    float left = 1.0;
-    for (int i = 0; i < u_probe_count; ++i) {
-        float w = left * probe_influence(v_world, i);
-        if (w <= 0.0) continue;
-        light += w * probe_light(i, N, V, base, metallic, roughness, ao, R, sh_diffuse);
-        left -= w;
-    }
-    if (left <= 0.0) return light;
+vec3 probe_prefiltered(int i, vec3 R, float roughness) {
+    vec3 dir = ibl_box_project(v_world, R, u_probe_pos[i], u_probe_min[i], u_probe_max[i]);
+    if (i == 0) return ibl_prefiltered(u_probe_specular0, dir, roughness, u_probe_levels[0]);
+    return ibl_prefiltered(u_probe_specular1, dir, roughness, u_probe_levels[1]);
+}
+
+vec3 probe_irradiance(int i, vec3 N) {
     vec3 sh[9];
-    for (int k = 0; k < 9; ++k) sh[k] = u_sky_sh[k];
-    return light + left * ibl_shade(N, V, base, metallic, roughness, ao, sh, u_sky_specular,
-                                    u_sky_levels, u_brdf_lut, R, sh_diffuse);
+    for (int k = 0; k < 9; ++k) sh[k] = u_probe_sh[9 * i + k];
+    return ibl_sh9_irradiance(sh, N);
+}
+
+// Split-sum IBL from the probes and the sky, blended by probe_weights. Light counted once: a
+// lightmapped surface takes its diffuse indirect light from the lightmap alone (occlusion is
+// in it), its specular from the probes; the rest take SH9 diffuse times ao too.
+vec3 image_based_light(vec3 N, vec3 V, vec3 base, float metallic, float roughness, float ao) {
+    IblSurface surface = ibl_surface(N, V, base, metallic, roughness, ao, u_brdf_lut);
+    vec3 R = ibl_dominant_direction(N, reflect(-V, N), roughness);
+    float w[MAX_PROBES];
+    float sky = probe_weights(w);
+    vec3 prefiltered = vec3(0.0);
+    for (int i = 0; i < MAX_PROBES; ++i)
+        if (w[i] > 0.0) prefiltered += w[i] * probe_prefiltered(i, R, roughness);
+    if (sky > 0.0)
+        prefiltered += sky * ibl_prefiltered(u_sky_specular, R, roughness, u_sky_levels);
+    vec3 irradiance;
+    if (u_has_lightmap) {  // uniform per draw
+        irradiance = texture(lightmap_tex, v_lightmap_uv).rgb;
+    } else {
+        irradiance = vec3(0.0);
+        for (int i = 0; i < MAX_PROBES; ++i)
+            if (w[i] > 0.0) irradiance += w[i] * probe_irradiance(i, N);
+        if (sky > 0.0) {
+            vec3 sh[9];
+            for (int k = 0; k < 9; ++k) sh[k] = u_sky_sh[k];
+            irradiance += sky * ibl_sh9_irradiance(sh, N);
+        }
+        irradiance *= ao;
+    }
+    return ibl_shade(surface, prefiltered, irradiance);
 }
 
 void main() {
@@ -187,18 +209,13 @@ void main() {
         color += brdf_direct(N, V, L, base.rgb, metallic, roughness, E);
     }
     if (u_ibl) {
-        // Light counted once: a lightmapped surface takes its diffuse indirect light from the
-        // lightmap alone, its specular from the probes; the rest from the probes' SH9 too.
-        color += image_based_light(N, V, base.rgb, metallic, roughness, ao,
-                                   u_has_lightmap ? 0.0 : 1.0);
-        if (u_has_lightmap)
-            color += ibl_lightmap_diffuse(N, V, base.rgb, metallic, roughness, u_brdf_lut,
-                                          texture(lightmap_tex, v_lightmap_uv).rgb);
+        color += image_based_light(N, V, base.rgb, metallic, roughness, ao);
     } else {
         vec3 c_diff = mix(base.rgb, vec3(0.0), metallic);
         color += u_ambient * c_diff * ao;
     }
-    color += u_emissive * texture(emissive_tex, v_uv).rgb;  // radiance, W/(m^2 sr)
+    if (u_emissive != vec3(0.0))  // uniform per draw: most materials emit nothing
+        color += u_emissive * texture(emissive_tex, v_uv).rgb;  // radiance, W/(m^2 sr)
     out_color = vec4(color, 1.0);
 }
 #endif
