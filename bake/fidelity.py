@@ -15,7 +15,12 @@ and `fidelity.json` with all numbers, under the output folder (out/fidelity by d
 Which pixels the sun lights is read from the viewer: the frame rendered again with the sun's
 irradiance at zero; the sun's share of a pixel is the difference. Pixels of the sky and the sea
 (the frame again with neither drawn) enter neither mask: the flat sea plane stands in for the
-FFT ocean, so only the scene's own surfaces are judged there.
+FFT ocean, so only the scene's own surfaces are judged there. Nor do the pixels on a mask's
+border (judged_masks): Cycles' pixel filter (Blackman-Harris, 1.5 px wide) blends the
+neighbours into each pixel and the viewer's frame does not, so a shadowed pixel beside the sky
+or a sunlit one is brighter in Cycles by the filter alone. On the cabin's table view those
+pixels carried most of the shadowed bias: -0.33 EV with them, -0.19 EV eroded by 1 px, -0.15
+and -0.14 EV by 2 and 3 px.
 
 Cycles references are cached under <out>/cycles/<key>/, keyed by the .blend's bytes and the
 job, so a second run after a runtime change renders only the viewer.
@@ -34,6 +39,7 @@ from pathlib import Path
 import flip_evaluator
 import numpy as np
 from PIL import Image
+from scipy.ndimage import binary_erosion
 
 from seacabin.runtime.bakeset import BakedSet, BakedSetError, sha256_file
 from seacabin.runtime.contract import MarkersData
@@ -60,6 +66,7 @@ log = logging.getLogger(__name__)
 LUMA = np.array([0.2126, 0.7152, 0.0722])  # Rec. 709 / linear sRGB luminance
 SUN_LIT_SHARE = 0.25  # the sun gives at least this share of a "lit" pixel's radiance
 SUN_DARK_SHARE = 0.02  # and at most this share of a "sun-shadowed" one
+BORDER = np.ones((3, 3), bool)  # a pixel with a 3x3 neighbour outside its mask is not judged
 
 
 @dataclass(frozen=True)
@@ -198,6 +205,20 @@ def bias_ev(test: np.ndarray, reference: np.ndarray, mask: np.ndarray) -> float 
     return float(np.log2(max(t, 1e-9) / max(r, 1e-9)))
 
 
+def judged_masks(frames: dict) -> tuple[np.ndarray, np.ndarray]:
+    """(sunlit, sun-shadowed) pixels whose bias is judged: surfaces where the sun gives at
+    least SUN_LIT_SHARE (at most SUN_DARK_SHARE) of the viewer's radiance, less each mask's
+    border pixels (see the module docstring)."""
+    y = _luminance(frames["hdr"])
+    sun_share = (y - _luminance(frames["no_sun"])) / np.maximum(y, 1e-6)
+    lit = frames["surfaces"] & (sun_share >= SUN_LIT_SHARE)
+    shadow = frames["surfaces"] & (sun_share <= SUN_DARK_SHARE)
+    return (
+        binary_erosion(lit, BORDER, border_value=1),
+        binary_erosion(shadow, BORDER, border_value=1),
+    )
+
+
 def compare_preset(name: str, frames: dict, ref_dir: Path, out: Path) -> PresetResult:
     ref_ldr = np.asarray(Image.open(ref_dir / f"{name}.png").convert("RGB"))
     ref_hdr = _read_exr(ref_dir / f"{name}.exr")
@@ -208,10 +229,7 @@ def compare_preset(name: str, frames: dict, ref_dir: Path, out: Path) -> PresetR
     flip_map, mean_flip, _ = flip_evaluator.evaluate(
         ref_ldr.astype(np.float32) / 255.0, frames["ldr"].astype(np.float32) / 255.0, "LDR"
     )
-    y = _luminance(frames["hdr"])
-    sun_share = (y - _luminance(frames["no_sun"])) / np.maximum(y, 1e-6)
-    lit = frames["surfaces"] & (sun_share >= SUN_LIT_SHARE)
-    shadow = frames["surfaces"] & (sun_share <= SUN_DARK_SHARE)
+    lit, shadow = judged_masks(frames)
     magma = (np.clip(flip_map, 0.0, 1.0) * 255).astype(np.uint8)
     picture = out / f"{name}.png"
     Image.fromarray(np.concatenate([frames["ldr"], ref_ldr, magma], axis=1)).save(picture)

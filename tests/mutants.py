@@ -167,8 +167,8 @@ MUTANTS = (
     Mutant(
         "split-sum-scale-bias-swapped",
         "runtime/shaders/ibl.glsl",
-        "vec3 spec_albedo = f0 * ab.x + ab.y;",
-        "vec3 spec_albedo = f0 * ab.y + ab.x;",
+        "s.spec_albedo = f0 * ab.x + ab.y;",
+        "s.spec_albedo = f0 * ab.y + ab.x;",
         (SHADING,),
     ),
     Mutant(
@@ -223,8 +223,8 @@ MUTANTS = (
     Mutant(
         "ibl-specular-occlusion-dropped",
         "runtime/shaders/ibl.glsl",
-        "              * ibl_specular_occlusion(NdotV, ao, roughness);",
-        "              ;",
+        "s.spec_occlusion = ibl_specular_occlusion(NdotV, ao, roughness);",
+        "s.spec_occlusion = 1.0;",
         (SHADING,),
     ),
     Mutant(
@@ -377,15 +377,15 @@ MUTANTS = (
     Mutant(
         "lightmap-plus-probe-diffuse",
         "runtime/shaders/pbr.glsl",
-        "u_has_lightmap ? 0.0 : 1.0);",
-        "1.0);",
+        "    if (u_has_lightmap) {  // uniform per draw",
+        "    if (false) {",
         (LIGHTMAP_SHADING,),
     ),
     Mutant(
         "lightmap-times-ao",
         "runtime/shaders/pbr.glsl",
-        "texture(lightmap_tex, v_lightmap_uv).rgb);",
-        "ao * texture(lightmap_tex, v_lightmap_uv).rgb);",
+        "irradiance = texture(lightmap_tex, v_lightmap_uv).rgb;",
+        "irradiance = ao * texture(lightmap_tex, v_lightmap_uv).rgb;",
         (LIGHTMAP_SHADING,),
     ),
     Mutant(
@@ -398,8 +398,9 @@ MUTANTS = (
     Mutant(
         "lightmap-without-energy-split",
         "runtime/shaders/ibl.glsl",
-        "return ibl_diffuse_albedo(base_color, metallic, f0 * ab.x + ab.y) * lightmap;",
-        "return (1.0 - metallic) * base_color * lightmap;",
+        "return s.diffuse_albedo * irradiance + prefiltered * s.spec_albedo * s.spec_occlusion;",
+        "return (u_has_lightmap ? (1.0 - metallic) * base_color : s.diffuse_albedo) * irradiance\n"
+        "         + prefiltered * s.spec_albedo * s.spec_occlusion;",
         (LIGHTMAP_SHADING,),
     ),
     Mutant(
@@ -433,14 +434,14 @@ MUTANTS = (
     Mutant(
         "lightmap-without-direct-sky",
         "bake/steps/lightmap.py",
-        "    light = indirect + direct\n",
-        "    light = indirect\n",
+        'passes = ("indirect", "direct")',
+        'passes = ("indirect",)',
         (LIGHTMAP_ONCE,),
     ),
     Mutant(
         "lightmap-unclamped",
         "bake/steps/lightmap.py",
-        "sky_step.LightPaths(clamp_indirect=10.0)",
+        "sky_step.LightPaths(clamp_indirect=4.0)",
         "sky_step.LightPaths()",
         (LIGHTMAP_PATHS,),
     ),
@@ -503,8 +504,8 @@ MUTANTS = (
     Mutant(
         "debug-sun-never-gated",
         "runtime/passes/pbr.py",
-        'p["u_sun_irradiance"] = tuple(self.scene.sun.irradiance * view.sun)',
-        'p["u_sun_irradiance"] = tuple(self.scene.sun.irradiance)',
+        'p["u_sun_irradiance"] = tuple(self.sun.irradiance * view.sun)',
+        'p["u_sun_irradiance"] = tuple(self.sun.irradiance)',
         (f"{DEBUG_VIEWS}::test_lights_sum_to_the_frame_sphere_bake",),
     ),
     Mutant(
@@ -643,8 +644,8 @@ MUTANTS = (
     Mutant(
         "glb-environment-black",
         "bake/export_glb.py",
-        "write_hdr(hdr, sky_pixels * units)",
-        "write_hdr(hdr, sky_pixels * 0.0)",
+        "write_hdr(tmp, sky_pixels * units)",
+        "write_hdr(tmp, sky_pixels * 0.0)",
         (GLB_THREE,),
     ),
     Mutant(
