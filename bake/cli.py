@@ -17,11 +17,7 @@ import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from importlib import metadata
 from pathlib import Path
-
-from rich.console import Console
-from rich.table import Table
 
 from .errors import BakeError
 
@@ -47,10 +43,23 @@ class Command:
 
 
 def version() -> str:
+    from importlib import metadata  # here, not at the top: reading it costs every command
+
     try:
         return metadata.version("seacabin")
     except metadata.PackageNotFoundError:  # a source tree that was never installed
         return "unknown"
+
+
+class _VersionAction(argparse.Action):
+    """--version, looked up only when asked for."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, **kwargs) -> None:
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        sys.stdout.write(f"{parser.prog} {version()}\n")  # stdout, as argparse's own action
+        parser.exit()
 
 
 # --- bake -----------------------------------------------------------------------------------
@@ -92,6 +101,9 @@ def _verbosity_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def bake_main(args: argparse.Namespace) -> int:
+    from rich.console import Console
+    from rich.table import Table
+
     from .console import StepProgress, log_level, setup_logging
     from .pipeline import bake
 
@@ -328,7 +340,7 @@ def parser(command: str | None = None) -> tuple[argparse.ArgumentParser, dict]:
         f"`{PROG} COMMAND --help` lists a command's options.",
         formatter_class=HELP_FORMAT,
     )
-    p.add_argument("--version", action="version", version=f"%(prog)s {version()}")
+    p.add_argument("--version", action=_VersionAction, help="show the version and exit")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", title="commands")
     subparsers = {}
     for name, cmd in COMMANDS.items():

@@ -135,17 +135,21 @@ def sample_equirect(pano: np.ndarray, dirs: np.ndarray) -> np.ndarray:
     """Bilinear lookup of a panorama (H, W, C): wraps around in u, clamps at the poles."""
     h, w = pano.shape[:2]
     u, v = dir_to_equirect_uv(dirs)
-    x = u * w - 0.5
-    y = np.clip(v * h - 0.5, 0.0, h - 1.0)
-    x0 = np.floor(x).astype(np.int64)
-    y0 = np.minimum(np.floor(y).astype(np.int64), max(h - 2, 0))
-    fx = (x - x0)[..., None]
-    fy = (y - y0)[..., None]
-    x0 %= w
+    # Float32 weights, like the panorama, and gathers from its flat rows: float64 products with
+    # every gathered texel and 2-D fancy indexing were most of a cube's resampling time.
+    x = (u * w - 0.5).astype(np.float32)
+    y = np.clip(v * h - 0.5, 0.0, h - 1.0).astype(np.float32)
+    xf = np.floor(x)
+    yf = np.minimum(np.floor(y), np.float32(max(h - 2, 0)))
+    fx = (x - xf)[..., None]
+    fy = (y - yf)[..., None]
+    x0 = xf.astype(np.intp) % w
     x1 = (x0 + 1) % w
+    y0 = yf.astype(np.intp)
     y1 = np.minimum(y0 + 1, h - 1)
-    top = pano[y0, x0] * (1 - fx) + pano[y0, x1] * fx
-    bottom = pano[y1, x0] * (1 - fx) + pano[y1, x1] * fx
+    rows = pano.reshape(h * w, -1)
+    top = rows.take(y0 * w + x0, axis=0) * (1 - fx) + rows.take(y0 * w + x1, axis=0) * fx
+    bottom = rows.take(y1 * w + x0, axis=0) * (1 - fx) + rows.take(y1 * w + x1, axis=0) * fx
     return top * (1 - fy) + bottom * fy
 
 

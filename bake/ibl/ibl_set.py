@@ -43,6 +43,14 @@ def half_rgba(levels: list[np.ndarray]) -> list[np.ndarray]:
     return out
 
 
+SH9_SOURCE = 64  # face size the SH9 coefficients are projected from (or the cube's, if smaller)
+
+
+def _level(chain: list[np.ndarray], size: int) -> np.ndarray:
+    """The first level of a mip chain whose faces are at most `size` (level 0 if smaller)."""
+    return next((lv for lv in chain if lv.shape[1] <= size), chain[-1])
+
+
 def write_ibl_set(
     ctx: moderngl.Context,
     faces: np.ndarray,
@@ -58,11 +66,16 @@ def write_ibl_set(
     out_dir.mkdir(parents=True, exist_ok=True)
     prefilter_options = PrefilterOptions(samples=options.samples)
     levels = int(np.log2(faces.shape[1])) + 1
-    write_ktx2(out_dir / "cubemap.ktx2", half_rgba(cubemap.mip_chain(faces)))
-    specular = prefilter_specular(ctx, faces, levels, prefilter_options, progress)
+    chain = cubemap.mip_chain(faces[..., :3])  # once: the file, the prefilter, the irradiance
+    write_ktx2(out_dir / "cubemap.ktx2", half_rgba(chain))
+    specular = prefilter_specular(ctx, faces, levels, prefilter_options, progress, chain)
     write_ktx2(out_dir / "specular.ktx2", half_rgba(specular))
-    write_ktx2(out_dir / "irradiance.ktx2", half_rgba([sh9.irradiance_cube(faces)]))
-    radiance_sh = sh9.project_sh9(faces)
+    # The irradiance cube box-filters its source down to 32² first: the chain's 32² level is
+    # that copy. SH9 (bands 0-2, lobes tens of degrees wide) is projected from the 64² level:
+    # on the courtyard panorama its coefficients are those of the full cube to 2e-4 of the
+    # largest, at 1/16 of the cost.
+    write_ktx2(out_dir / "irradiance.ktx2", half_rgba([sh9.irradiance_cube(_level(chain, 32))]))
+    radiance_sh = sh9.project_sh9(_level(chain, SH9_SOURCE))
     sh = {
         "basis": "real orthonormal SH, bands 0-2, index l(l+1)+m, of glTF world (x, y, z)",
         "order": list(sh9.SH_NAMES),

@@ -169,7 +169,14 @@ def _groups(size: int) -> tuple[int, int, int]:
 class SpecularPrefilter:
     """GPU resources for prefiltering one source cube; `level(m, levels)` computes one mip."""
 
-    def __init__(self, ctx: moderngl.Context, faces: np.ndarray, options: PrefilterOptions):
+    def __init__(
+        self,
+        ctx: moderngl.Context,
+        faces: np.ndarray,
+        options: PrefilterOptions,
+        chain: list[np.ndarray] | None = None,
+    ):
+        """`chain`: cubemap.mip_chain(faces) when the caller has it already."""
         faces = np.asarray(faces, np.float32)
         self.n = faces.shape[1]
         if faces.shape != (6, self.n, self.n, faces.shape[3]) or self.n & (self.n - 1):
@@ -178,7 +185,7 @@ class SpecularPrefilter:
             raise ValueError(f"samples must be in 1..{MAX_SAMPLES}, got {options.samples}")
         self.ctx, self.options = ctx, options
         self.programs = ProgramCache(ctx)
-        self.chain = cubemap.mip_chain(faces[..., :3])
+        self.chain = chain if chain is not None else cubemap.mip_chain(faces[..., :3])
         self.rgba = np.ones((6, self.n, self.n, 4), np.float32)
         self.rgba[..., :3] = faces[..., :3]
         self.source = ctx.texture_cube((self.n, self.n), 4, dtype="f4")
@@ -279,10 +286,12 @@ def prefilter_specular(
     levels: int | None = None,
     options: PrefilterOptions = PrefilterOptions(),
     progress: Callable[[float], None] = lambda fraction: None,
+    chain: list[np.ndarray] | None = None,
 ) -> list[np.ndarray]:
     """Prefilter source faces (6, n, n, 3|4) into `levels` mips, each (6, n>>m, n>>m, 4) float32.
 
-    `levels` defaults to the full chain down to 1x1; alpha of the result is 1.
+    `levels` defaults to the full chain down to 1x1; alpha of the result is 1. `chain`:
+    cubemap.mip_chain of the faces' RGB, when the caller has it already.
     """
     n = np.shape(faces)[1]
     full = int(np.log2(n)) + 1
@@ -290,7 +299,7 @@ def prefilter_specular(
     if not 1 <= levels <= full:
         raise ValueError(f"levels must be in 1..{full} for a {n}^2 cube, got {levels}")
     out = []
-    with SpecularPrefilter(ctx, faces, options) as pre:
+    with SpecularPrefilter(ctx, faces, options, chain) as pre:
         for m in range(levels):
             progress(m / levels)
             out.append(pre.level(m, levels))
