@@ -4,7 +4,9 @@ bake/steps/shadow.py lists one cube per lamp under the shadow step's "lamps" (ba
 documents the layout). Lamps are matched to the scene's by name; a lamp without a cube, or a set
 baked before lamps had cubes, lights unshadowed. All cubes go into one 2D texture array, six
 layers a lamp in the cube-face order, which runtime/shaders/cube_face.glsl samples as a cube:
-one sampler and one texture unit however many lamps there are.
+one sampler and one texture unit however many lamps there are. With the fast paths on, a
+second, coarse array (cube_bounds) gives the shader exact early-outs: a receiver nearer than
+every distance its search taps can read is lit, one in the umbra of all of them is dark.
 """
 
 from __future__ import annotations
@@ -139,7 +141,7 @@ def cube_bounds(cube: np.ndarray, cells: int, tile: int = 8) -> np.ndarray:
     dir; dir lies within the cell's radius of its centre, and the texel the tap reads lies in
     a tile of `tile`² texels within that tile's radius of its centre. A tile enters a cell's
     bounds when the angle between the centres is at most the sum of the three (conservative,
-    so the shader's early-outs are exact). Numpy: for 512² faces, 16² cells, about 0.3 s.
+    so the shader's early-outs are exact). Numpy: for 512² faces, 16² cells, about 0.5 s.
     """
     faces, n, _ = cube.shape
     tile = min(tile, n)
