@@ -43,6 +43,14 @@ GL_TEXTURE_CUBE_MAP_SEAMLESS = 0x884F
 _GL_FORMAT = {2: 0x8227, 3: 0x1907, 4: 0x1908}  # GL_RG, GL_RGB, GL_RGBA
 _GL_TYPE = {"float16": 0x140B, "float32": 0x1406}  # GL_HALF_FLOAT, GL_FLOAT
 _DTYPE = {"float16": "f2", "float32": "f4"}
+_GL_INTERNAL = {  # what moderngl allocates for these dtypes and channel counts
+    ("float16", 2): 0x822F,  # GL_RG16F
+    ("float16", 3): 0x881B,  # GL_RGB16F
+    ("float16", 4): 0x881A,  # GL_RGBA16F
+    ("float32", 2): 0x8230,  # GL_RG32F
+    ("float32", 3): 0x8815,  # GL_RGB32F
+    ("float32", 4): 0x8814,  # GL_RGBA32F
+}
 # Bounds checked before anything is read or allocated: far above what the bake writes (a final
 # cube is 512 px, 13 MB), far below what would exhaust a viewer's memory.
 MAX_FILE_BYTES = 256 << 20
@@ -178,27 +186,27 @@ def upload_cube_levels(
     if pending != "GL_NO_ERROR":
         log.warning("OpenGL error %s was pending before uploading %s", pending, source)
     tex = ctx.texture_cube((size, size), channels, dtype=_DTYPE[dtype_name])
-    tex.build_mipmaps(0, len(levels) - 1)  # allocates every level and sets MAX_LEVEL
-    sub_image = gl_function(
-        ctx, "glTextureSubImage3D", [_U, _I, _I, _I, _I, _I, _I, _I, _U, _U, ctypes.c_void_p]
-    )
+    # Each level specified with its data (glTexImage2D), not allocated by build_mipmaps: that
+    # would also generate mips only to overwrite them, and llvmpipe compiles its mipmap blit
+    # on first use (about 0.1 s of a start-up or of `seacabin-bake env`).
+    tex_image = gl_function(ctx, "glTexImage2D", [_U, _I, _I, _I, _I, _I, _U, _U, ctypes.c_void_p])
+    parameter = gl_function(ctx, "glTextureParameteri", [_U, _U, _I])
     bind_buffer = gl_function(ctx, "glBindBuffer", [_U, _U])
     pixel_store = gl_function(ctx, "glPixelStorei", [_U, _I])
     bind_buffer(0x88EC, 0)  # GL_PIXEL_UNPACK_BUFFER: read from client memory
     pixel_store(0x0CF5, 1)  # GL_UNPACK_ALIGNMENT: rows are tightly packed
+    tex.use(0)  # glTexImage2D specifies the texture bound to the active unit
     for level, data in enumerate(levels):
         s = data.shape[1]
         data = np.ascontiguousarray(data)
         for face in range(6):
-            sub_image(
-                tex.glo,
+            tex_image(
+                0x8515 + face,  # GL_TEXTURE_CUBE_MAP_POSITIVE_X + face, in KTX2/GL order
                 level,
-                0,
-                0,
-                face,
+                _GL_INTERNAL[dtype_name, channels],
                 s,
                 s,
-                1,
+                0,
                 _GL_FORMAT[channels],
                 _GL_TYPE[dtype_name],
                 data[face].ctypes.data,
@@ -207,6 +215,8 @@ def upload_cube_levels(
         if err != "GL_NO_ERROR":
             tex.release()
             raise KTX2Error(source, f"OpenGL error {err} uploading cube map level {level}")
+    parameter(tex.glo, 0x813C, 0)  # GL_TEXTURE_BASE_LEVEL
+    parameter(tex.glo, 0x813D, len(levels) - 1)  # GL_TEXTURE_MAX_LEVEL: the levels given
     tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
     ctx.enable_direct(GL_TEXTURE_CUBE_MAP_SEAMLESS)  # filter across face edges
     return tex

@@ -153,15 +153,15 @@ MUTANTS = (
     Mutant(
         "cube-faces-reversed",
         "runtime/ibl_textures.py",
-        "                face,\n",
-        "                5 - face,\n",
+        "0x8515 + face,  # GL_TEXTURE_CUBE_MAP_POSITIVE_X + face",
+        "0x8515 + 5 - face,  # GL_TEXTURE_CUBE_MAP_POSITIVE_X + face",
         (CUBE_MIPS,),
     ),
     Mutant(
         "cube-last-mip-unreachable",
         "runtime/ibl_textures.py",
-        "tex.build_mipmaps(0, len(levels) - 1)",
-        "tex.build_mipmaps(0, max(len(levels) - 2, 0))",
+        "parameter(tex.glo, 0x813D, len(levels) - 1)",
+        "parameter(tex.glo, 0x813D, max(len(levels) - 2, 0))",
         (CUBE_MIPS,),
     ),
     Mutant(

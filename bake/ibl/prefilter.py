@@ -46,11 +46,11 @@ import numpy as np
 from seacabin.bake.ibl import cubemap
 from seacabin.runtime.gl import check_gl_error
 from seacabin.runtime.glsl import ProgramCache
+from seacabin.runtime.ibl_textures import upload_cube_levels
 
 log = logging.getLogger(__name__)
 
 SHADER = "ibl_prefilter.glsl"
-GL_TEXTURE_CUBE_MAP_SEAMLESS = 0x884F
 GROUP = 8  # local_size_x/y of the shader
 BLOCK_TEXELS = 2048  # source texels per exact-sum dispatch: one 64 KiB uniform block
 MAX_SAMPLES = 4096  # FIS samples: one 64 KiB uniform block of vec4 (l.xyz, lod)
@@ -161,6 +161,13 @@ def _texel_blocks(faces: np.ndarray) -> list[bytes]:
     return [blk.tobytes() for blk in data.reshape(-1, BLOCK_TEXELS, 8)]
 
 
+def _opaque(level: np.ndarray) -> np.ndarray:
+    """(6, s, s, 3) -> (6, s, s, 4) float32 with alpha 1."""
+    out = np.ones(level.shape[:3] + (4,), np.float32)
+    out[..., :3] = level[..., :3]
+    return out
+
+
 def _groups(size: int) -> tuple[int, int, int]:
     g = (size + GROUP - 1) // GROUP
     return g, g, 6
@@ -188,12 +195,8 @@ class SpecularPrefilter:
         self.chain = chain if chain is not None else cubemap.mip_chain(faces[..., :3])
         self.rgba = np.ones((6, self.n, self.n, 4), np.float32)
         self.rgba[..., :3] = faces[..., :3]
-        self.source = ctx.texture_cube((self.n, self.n), 4, dtype="f4")
-        for f in range(6):
-            self.source.write(f, self.rgba[f].tobytes())
-        self.source.build_mipmaps()  # GL's 2x2 box mips, the same as cubemap.mip_chain's
-        self.source.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
-        ctx.enable_direct(GL_TEXTURE_CUBE_MAP_SEAMLESS)  # filter across face edges
+        # The chain's own 2x2 box mips (what GL's generated ones are), trilinear and seamless.
+        self.source = upload_cube_levels(ctx, [_opaque(level) for level in self.chain])
         self._blocks: dict[int, list[moderngl.Buffer]] = {}
         self._samples = ctx.buffer(reserve=16 * MAX_SAMPLES)  # the FIS samples, a uniform block
 

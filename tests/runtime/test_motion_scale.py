@@ -1,6 +1,6 @@
 """Render scale while moving: a frame whose cost goes as scale^2 (the per-pixel model the scale
-rule assumes) settles at the largest scale step that meets the 0.2 s target, the scale returns to 1 once the
-camera has been still for settle_s, and a still camera is never scaled down."""
+rule assumes) settles at the largest scale step that meets the 0.2 s target, the scale returns
+to 1 once the camera has been still for settle_s, and a still camera is never scaled down."""
 
 from __future__ import annotations
 
