@@ -99,7 +99,8 @@ def load_lamp_shadows(ctx: moderngl.Context, bakeset: BakedSet, lamps: list) -> 
 
 def _face_directions(s: np.ndarray, t: np.ndarray) -> np.ndarray:
     """(6, *s.shape, 3) unit directions at face coordinates (s, t) in [0, 1] of each face, the
-    inverse of runtime/shaders/cube_face.glsl's rule (OpenGL 4.5 table 8.19)."""
+    inverse of runtime/shaders/cube_face.glsl's rule (OpenGL 4.5 table 8.19). The bake has
+    its own (bake/ibl/cubemap.py face_uv_to_dir): the runtime does not import the bake."""
     sc, tc = 2.0 * s - 1.0, 2.0 * t - 1.0
     one = np.ones_like(sc)
     faces = [
