@@ -140,11 +140,11 @@ def cube_bounds(cube: np.ndarray, cells: int, tile: int = 8) -> np.ndarray:
 
     A tap looks along dir + T o.x + B o.y with |o| <= MAX_ANGLE, so within atan(MAX_ANGLE) of
     dir; dir lies within the cell's radius of its centre, and the texel the tap reads lies in
-    a tile of `tile`² texels within that tile's radius of its centre. A tile enters a cell's
-    bounds when the angle between the centres is at most the sum of the three (conservative,
-    so the shader's early-outs are exact). Numpy: for 512² faces, 16² cells, about 0.5 s.
+    a tile of `tile`² texels within the largest tile radius of its centre. A tile enters a
+    cell's bounds when the angle between the centres is at most the sum of the three
+    (conservative, so the shader's early-outs are exact): one cosine threshold per cell.
     """
-    faces, n, _ = cube.shape
+    n = cube.shape[1]
     tile = min(tile, n)
     if n % tile or n % cells:
         raise ValueError(f"cube faces of {n}² do not split into {cells}² cells of {tile}² tiles")
@@ -154,11 +154,10 @@ def cube_bounds(cube: np.ndarray, cells: int, tile: int = 8) -> np.ndarray:
     tile_dir, tile_radius = _regions(n, k)
     cell_dir, cell_radius = _regions(n, cells)
     reach = np.arctan(MAX_ANGLE) + 1e-4  # radians, and a margin for the shader's rounding
+    min_cos = np.cos(np.minimum(cell_radius + reach + tile_radius.max(), np.pi))
     out = np.empty((len(cell_dir), 2), np.float32)
     for start in range(0, len(cell_dir), 64):
-        d = cell_dir[start : start + 64]
-        angle = np.arccos(np.clip(d @ tile_dir.T, -1.0, 1.0))
-        near = angle <= (cell_radius[start : start + 64, None] + reach + tile_radius[None, :])
+        near = cell_dir[start : start + 64] @ tile_dir.T >= min_cos[start : start + 64, None]
         out[start : start + 64, 0] = np.where(near, lo[None, :], np.inf).min(axis=1)
         out[start : start + 64, 1] = np.where(near, hi[None, :], -np.inf).max(axis=1)
     return out.reshape(6, cells, cells, 2)

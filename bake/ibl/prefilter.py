@@ -193,10 +193,10 @@ class SpecularPrefilter:
         self.ctx, self.options = ctx, options
         self.programs = ProgramCache(ctx)
         self.chain = chain if chain is not None else cubemap.mip_chain(faces[..., :3])
-        self.rgba = np.ones((6, self.n, self.n, 4), np.float32)
-        self.rgba[..., :3] = faces[..., :3]
+        self.rgba = _opaque(faces)
         # The chain's own 2x2 box mips (what GL's generated ones are), trilinear and seamless.
-        self.source = upload_cube_levels(ctx, [_opaque(level) for level in self.chain])
+        mips = [self.rgba, *(_opaque(level) for level in self.chain[1:])]
+        self.source = upload_cube_levels(ctx, mips)
         self._blocks: dict[int, list[moderngl.Buffer]] = {}
         self._samples = ctx.buffer(reserve=16 * MAX_SAMPLES)  # the FIS samples, a uniform block
 

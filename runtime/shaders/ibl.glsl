@@ -32,11 +32,6 @@ vec2 ibl_brdf_lut(sampler2D lut, float NdotV, float roughness) {
     return texture(lut, vec2(clamp(NdotV, 0.0, 1.0), clamp(roughness, 0.0, 1.0))).rg;
 }
 
-// Split-sum specular (Karis 2013): prefiltered radiance times the directional albedo F0 A + B.
-vec3 ibl_split_sum(vec3 prefiltered, vec3 f0, vec2 ab) {
-    return prefiltered * (f0 * ab.x + ab.y);
-}
-
 // Specular occlusion from ambient occlusion (Lagarde & de Rousiers 2014, "Moving Frostbite to
 // PBR", listing 26): open AO cones close faster for smooth, grazing reflections.
 float ibl_specular_occlusion(float NdotV, float ao, float roughness) {
@@ -70,9 +65,10 @@ vec3 ibl_diffuse_albedo(vec3 base_color, float metallic, vec3 spec_albedo) {
 }
 
 // The split-sum factors of a glTF metallic-roughness surface that no probe changes: its
-// specular albedo F0 A + B, the specular occlusion from ao, and the diffuse albedo. Computed
-// once a pixel; the light they multiply is blended over the probes and the sky (pbr.glsl),
-// which is the same sum as blending whole shaded results, since shading is linear in light.
+// specular albedo F0 A + B (Karis 2013: the split sum's second factor), the specular occlusion
+// from ao, and the diffuse albedo. Computed once a pixel; the light they multiply is blended
+// over the probes and the sky (pbr.glsl), which is the same sum as blending whole shaded
+// results, since shading is linear in light.
 struct IblSurface {
     vec3 spec_albedo;
     float spec_occlusion;
