@@ -75,12 +75,16 @@ class RawGL:
         self.GenRenderbuffers(1, ctypes.byref(rb))
         self.BindRenderbuffer(GL_RENDERBUFFER, rb.value)
         self.RenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH24_STENCIL8, size[0], size[1])
+        self.BindRenderbuffer(GL_RENDERBUFFER, 0)
+        self.attach_depth_stencil(fbo, rb.value)
+        return rb.value
+
+    def attach_depth_stencil(self, fbo: moderngl.Framebuffer, name: int) -> None:
+        """Attach the depth-stencil renderbuffer `name` to `fbo` (several may share one)."""
         self.BindFramebuffer(GL_FRAMEBUFFER, fbo.glo)
         self.FramebufferRenderbuffer(
-            GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, rb.value
+            GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, name
         )
-        self.BindRenderbuffer(GL_RENDERBUFFER, 0)
-        return rb.value
 
     def delete_renderbuffer(self, name: int) -> None:
         self.DeleteRenderbuffers(1, ctypes.byref(_u(name)))

@@ -12,10 +12,12 @@ from dataclasses import dataclass
 
 import moderngl
 import numpy as np
+from threadpoolctl import ThreadpoolController
 
 from .contract import CameraPreset
 from .debug_views import find, frame_settings
 from .frame import Camera, Frame, Settings
+from .gbuffer import GBuffer, make_gbuffer
 from .gl_raw import GL_CLIP_DISTANCE0, GL_STENCIL_BUFFER_BIT, RawGL
 from .glsl import ProgramCache
 from .mathutil import look_at, perspective
@@ -29,15 +31,28 @@ from .scene import Scene
 
 log = logging.getLogger(__name__)
 
+# numpy's OpenBLAS wakes a worker thread for any LAPACK call, even the sky pass's 4x4 inverse,
+# and that thread then spins for ~0.1 s: about 0.2 s of a core a frame, the core a software
+# rasterizer (llvmpipe) would draw on. A frame's numpy work is small; it runs on one thread.
+_BLAS = ThreadpoolController()
+
 
 @dataclass
 class Target:
-    """The HDR colour + depth-stencil framebuffer a frame is drawn into."""
+    """The HDR colour + depth-stencil framebuffer a frame is drawn into, and the G-buffer of
+    the PBR pass's deferred shading, which shares both."""
 
     fbo: moderngl.Framebuffer
     color: moderngl.Texture
     depth_stencil: int
     size: tuple[int, int]
+    gbuffer: GBuffer
+
+    def release(self, raw: RawGL) -> None:
+        self.gbuffer.release()
+        self.fbo.release()
+        self.color.release()
+        raw.delete_renderbuffer(self.depth_stencil)
 
 
 def camera_from_preset(preset: CameraPreset, aspect: float) -> Camera:
@@ -64,6 +79,7 @@ class Renderer:
             lightmap=scene.lightmap,
             shadow=scene.shadow,
             lamp_shadows=scene.lamp_shadows,
+            gbuffer=lambda: self.target.gbuffer,
         )
         self.sky = SkyPass(ctx, self.programs, scene.sky_cubemap, scene.sun)
         self.ocean = (  # no sea marker: no ocean
@@ -95,15 +111,15 @@ class Renderer:
         fbo = self.ctx.framebuffer(color_attachments=[color])
         depth_stencil = self.raw.depth_stencil_renderbuffer(fbo, size)
         fbo.depth_mask = True  # moderngl does not know of the raw attachment; let it write depth
-        return Target(fbo, color, depth_stencil, size)
+        gbuffer = make_gbuffer(self.ctx, self.raw, fbo, color, depth_stencil)
+        fbo.use()  # make_gbuffer bound its framebuffer behind moderngl's back
+        return Target(fbo, color, depth_stencil, size, gbuffer)
 
     def resize(self, size: tuple[int, int]) -> None:
         if size != self.target.size:
             old, self.target = self.target, self._make_target(size)
             self.target.fbo.use()  # never release a bound framebuffer: GL then errs on the next
-            old.fbo.release()
-            old.color.release()
-            self.raw.delete_renderbuffer(old.depth_stencil)
+            old.release(self.raw)
 
     def draw_scene(self, frame: Frame) -> None:
         """The scene passes: for the main view and again, reflected, by the mirror pass."""
@@ -112,6 +128,10 @@ class Renderer:
             scene_pass.draw(frame)
 
     def render(self, frame: Frame, output: moderngl.Framebuffer) -> None:
+        with _BLAS.limit(limits=1, user_api="blas"):
+            self._render(frame, output)
+
+    def _render(self, frame: Frame, output: moderngl.Framebuffer) -> None:
         t = self.target
         for render_pass in self.passes:
             render_pass.prepare(frame)
@@ -129,9 +149,7 @@ class Renderer:
     def release(self) -> None:
         for render_pass in self.passes:
             render_pass.release()
-        self.target.fbo.release()
-        self.target.color.release()
-        self.raw.delete_renderbuffer(self.target.depth_stencil)
+        self.target.release(self.raw)
 
     def frame(self, camera: Camera, time: float, settings: Settings) -> Frame:
         w, h = self.target.size

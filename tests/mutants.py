@@ -115,14 +115,14 @@ MUTANTS = (
     ),
     Mutant(
         "lamp-inverse-square",
-        "runtime/shaders/pbr.glsl",
+        "runtime/shaders/pbr_lighting.glsl",
         "spot_factor(i, L) / dist2;",
         "spot_factor(i, L);",
         (SHADING,),
     ),
     Mutant(
         "spot-falloff-smoothstep",
-        "runtime/shaders/pbr.glsl",
+        "runtime/shaders/pbr_lighting.glsl",
         "return ramp * ramp;",
         "return smoothstep(0.0, 1.0, ramp);",
         (SHADING,),
@@ -130,10 +130,10 @@ MUTANTS = (
     Mutant(
         "arm-channels-swapped",
         "runtime/shaders/pbr.glsl",
-        "float roughness = clamp(u_roughness * mr.g, 0.02, 1.0);\n"
-        "    float metallic = clamp(u_metallic * mr.b, 0.0, 1.0);",
-        "float roughness = clamp(u_roughness * mr.b, 0.02, 1.0);\n"
-        "    float metallic = clamp(u_metallic * mr.g, 0.0, 1.0);",
+        "s.roughness = clamp(u_roughness * mr.g, 0.02, 1.0);\n"
+        "    s.metallic = clamp(u_metallic * mr.b, 0.0, 1.0);",
+        "s.roughness = clamp(u_roughness * mr.b, 0.02, 1.0);\n"
+        "    s.metallic = clamp(u_metallic * mr.g, 0.0, 1.0);",
         (SHADING,),
     ),
     Mutant(
@@ -208,16 +208,16 @@ MUTANTS = (
     ),
     Mutant(
         "spot-axis-reversed",
-        "runtime/shaders/pbr.glsl",
+        "runtime/shaders/pbr_lighting.glsl",
         "float cd = dot(u_lamp_dir[i], -L);",
         "float cd = dot(u_lamp_dir[i], L);",
         (SHADING,),
     ),
     Mutant(
         "ibl-dominant-direction-dropped",
-        "runtime/shaders/pbr.glsl",
-        "vec3 R = ibl_dominant_direction(N, reflect(-V, N), roughness);",
-        "vec3 R = reflect(-V, N);",
+        "runtime/shaders/pbr_lighting.glsl",
+        "vec3 R = ibl_dominant_direction(s.N, reflect(-V, s.N), s.roughness);",
+        "vec3 R = reflect(-V, s.N);",
         (SHADING,),
     ),
     Mutant(
@@ -244,8 +244,8 @@ MUTANTS = (
     Mutant(
         "ao-ignored",
         "runtime/shaders/pbr.glsl",
-        "float ao = 1.0 + u_occlusion_strength * (texture(occlusion_tex, v_uv).r - 1.0);",
-        "float ao = 1.0;",
+        "s.ao = 1.0 + u_occlusion_strength * (texture(occlusion_tex, v_uv).r - 1.0);",
+        "s.ao = 1.0;",
         (SHADING,),
     ),
     Mutant(
@@ -376,16 +376,16 @@ MUTANTS = (
     ),
     Mutant(
         "lightmap-plus-probe-diffuse",
-        "runtime/shaders/pbr.glsl",
-        "    if (u_has_lightmap) {  // uniform per draw",
+        "runtime/shaders/pbr_lighting.glsl",
+        "    if (s.has_lightmap) {",
         "    if (false) {",
         (LIGHTMAP_SHADING,),
     ),
     Mutant(
         "lightmap-times-ao",
-        "runtime/shaders/pbr.glsl",
-        "irradiance = texture(lightmap_tex, v_lightmap_uv).rgb;",
-        "irradiance = ao * texture(lightmap_tex, v_lightmap_uv).rgb;",
+        "runtime/shaders/pbr_lighting.glsl",
+        "irradiance = s.lightmap;",
+        "irradiance = s.ao * s.lightmap;",
         (LIGHTMAP_SHADING,),
     ),
     Mutant(
@@ -406,7 +406,7 @@ MUTANTS = (
     Mutant(
         "lightmap-never-bound",
         "runtime/passes/pbr.py",
-        'p["u_has_lightmap"] = lightmap is not None and prim.has_lightmap_uvs',
+        'p["u_has_lightmap"] = lightmapped and prim.has_lightmap_uvs',
         'p["u_has_lightmap"] = False',
         (LIGHTMAP_SHADING, f"{FIXTURE_ROOM}::test_viewer_matches_cycles"),
     ),
@@ -490,8 +490,8 @@ MUTANTS = (
     Mutant(
         "debug-lightmap-where-none",
         "runtime/shaders/pbr.glsl",
-        "vec3 lm = u_has_lightmap ? texture(lightmap_tex, v_lightmap_uv).rgb : vec3(0.0);",
-        "vec3 lm = texture(lightmap_tex, v_lightmap_uv).rgb;",
+        "s.lightmap = u_has_lightmap ? texture(lightmap_tex, v_lightmap_uv).rgb : vec3(0.0);",
+        "s.lightmap = texture(lightmap_tex, v_lightmap_uv).rgb;",
         (f"{DEBUG_VIEWS}::test_lightmap_view_shows_the_lightmap",),
     ),
     Mutant(
@@ -517,8 +517,8 @@ MUTANTS = (
     ),
     Mutant(
         "sun-unshadowed",
-        "runtime/shaders/pbr.glsl",
-        "float sun_visibility = sun_shadow(v_world, Ng, dot(Ng, Ls));",
+        "runtime/shaders/pbr_lighting.glsl",
+        "float sun_visibility = sun_shadow(s.world, s.Ng, s.face, dot(s.Ng, Ls));",
         "float sun_visibility = 1.0;",
         (f"{DEBUG_VIEWS}::test_sun_alone_is_zero_in_the_shadow",),
     ),

@@ -1,6 +1,16 @@
-"""Opaque glTF geometry with the glTF BRDF (runtime/shaders/pbr.glsl)."""
+"""Opaque glTF geometry with the glTF BRDF (runtime/shaders/pbr.glsl, pbr_lighting.glsl).
+
+Two ways to shade, the same lighting code: forward, each primitive's fragments lit as they are
+drawn; and deferred, each primitive's Surface written to the G-buffer (runtime/gbuffer.py) and
+then every pixel lit once by a full-screen triangle (pbr_deferred.glsl says why that is
+cheaper). Both start with a depth pre-pass. Deferred is a fast path (Settings.fast_paths) of
+the main view; reflected views (the mirror pass) and the debug views of material channels are
+drawn forward.
+"""
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import moderngl
 import numpy as np
@@ -9,6 +19,9 @@ from ..culling import box_outside_planes, frustum_planes, lamp_mask
 from ..debug_views import ALL_LAMPS, DebugView, find
 from ..environment import MAX_PROBES, Lighting
 from ..frame import Frame
+from ..gbuffer import FIRST_UNIT as GBUFFER_UNIT
+from ..gbuffer import LAYOUT as GBUFFER_LAYOUT
+from ..gbuffer import GBuffer
 from ..gl_raw import RawGL
 from ..glsl import ProgramCache
 from ..gltf_model import Light
@@ -42,25 +55,40 @@ class PbrPass:
         lightmap: moderngl.Texture | None,
         shadow: ShadowMap | None,
         lamp_shadows: LampShadows,
+        gbuffer: Callable[[], GBuffer],
     ) -> None:
         """What the scene loaded for this pass (runtime/scene.py): `lighting` None draws a
-        constant ambient, `lightmap` None the SH9 probes only, `shadow` None no sun shadow."""
-        self.ctx, self.raw = ctx, raw
+        constant ambient, `lightmap` None the SH9 probes only, `shadow` None no sun shadow.
+        `gbuffer()` is the frame target's G-buffer (runtime/renderer.py), for deferred."""
+        self.ctx, self.raw, self.gbuffer = ctx, raw, gbuffer
         self.primitives, self.sun, self.lamps = primitives, sun, lamps
         self.lightmap, self.shadow, self.lamp_shadows = lightmap, shadow, lamp_shadows
-        self.program = programs.program("pbr.glsl", "pbr.glsl")
-        for unit, name in enumerate(TEXTURE_UNITS):
-            self.program[name] = unit
-        for name, unit in IBL_UNITS.items():  # set even without IBL: samplers must not share units
-            self.program[name] = unit
-        self.program["emissive_tex"] = EMISSIVE_UNIT
-        self.program["lightmap_tex"] = LIGHTMAP_UNIT
+        self.program = programs.program("pbr.glsl", "pbr.glsl")  # forward
+        self.gbuffer_program = programs.program("pbr.glsl", "pbr.glsl", {"PBR_GBUFFER": 1})
+        self.deferred_program = programs.program("pbr_deferred.glsl", "pbr_deferred.glsl")
+        # The programs that light (their lighting uniforms set alike) and those that read
+        # materials (set per draw).
+        self.lighting_programs = (self.program, self.deferred_program)
+        for p in (self.program, self.gbuffer_program):
+            for unit, name in enumerate(TEXTURE_UNITS):
+                p[name] = unit
+            p["emissive_tex"] = EMISSIVE_UNIT
+            p["lightmap_tex"] = LIGHTMAP_UNIT
+        for p in self.lighting_programs:
+            for name, unit in IBL_UNITS.items():  # even without IBL: samplers must not share
+                p[name] = unit
+        for unit, name in enumerate(GBUFFER_LAYOUT, start=GBUFFER_UNIT):
+            self.deferred_program[name] = unit
         layout = "3f 3f 4f 2f 2f"
         attrs = ("in_position", "in_normal", "in_tangent", "in_uv", "in_lightmap_uv")
-        self.vaos = [
-            ctx.vertex_array(self.program, [(p.vao_buffers[0], layout, *attrs)], p.vao_buffers[1])
-            for p in primitives
-        ]
+        self.vaos, self.gbuffer_vaos = (
+            [
+                ctx.vertex_array(program, [(p.vao_buffers[0], layout, *attrs)], p.vao_buffers[1])
+                for p in primitives
+            ]
+            for program in (self.program, self.gbuffer_program)
+        )
+        self.fullscreen = ctx.vertex_array(self.deferred_program, [])
         # Depth pre-pass: the same vertex stage, no fragment work; the shading pass then runs
         # its (costly) fragment shader only where a surface is the nearest one.
         self.depth_program = programs.program("pbr.glsl", "depth_prepass.glsl")
@@ -90,7 +118,10 @@ class PbrPass:
         }
 
     def _set_environment(self, lighting: Lighting) -> None:
-        p = self.program
+        for p in self.lighting_programs:
+            self._set_environment_of(p, lighting)
+
+    def _set_environment_of(self, p: moderngl.Program, lighting: Lighting) -> None:
         p["u_sky_sh"].write(lighting.sky.sh9.astype("f4").tobytes())
         p["u_sky_levels"] = float(lighting.sky.levels)
         probes = lighting.probes[:MAX_PROBES]
@@ -134,39 +165,29 @@ class PbrPass:
             if lamp.type == "spot":
                 direction[i] = lamp.direction
                 cone[i] = np.cos(lamp.outer_cone), np.cos(lamp.inner_cone)
-        p = self.program
-        p["u_lamp_count"] = len(lamps)
-        p["u_lamp_pos"].write(pos.astype("f4").tobytes())
-        p["u_lamp_intensity"].write(intensity.astype("f4").tobytes())
-        p["u_lamp_dir"].write(direction.astype("f4").tobytes())
-        p["u_lamp_cone"].write(cone.astype("f4").tobytes())
-        p["u_sun_dir"] = tuple(self.sun.direction)
-        p["u_sun_irradiance"] = tuple(self.sun.irradiance * view.sun)
+        for p in self.lighting_programs:
+            p["u_lamp_count"] = len(lamps)
+            p["u_lamp_pos"].write(pos.astype("f4").tobytes())
+            p["u_lamp_intensity"].write(intensity.astype("f4").tobytes())
+            p["u_lamp_dir"].write(direction.astype("f4").tobytes())
+            p["u_lamp_cone"].write(cone.astype("f4").tobytes())
+            p["u_sun_dir"] = tuple(self.sun.direction)
+            p["u_sun_irradiance"] = tuple(self.sun.irradiance * view.sun)
 
     def prepare(self, frame: Frame) -> None:
         pass
 
     def release(self) -> None:
-        for vao in [*self.vaos, *self.depth_vaos]:
+        for vao in [*self.vaos, *self.gbuffer_vaos, *self.depth_vaos, self.fullscreen]:
             vao.release()
 
     def draw(self, frame: Frame) -> None:
         """A reflected frame (frame.mirrored) flips the winding and leaves mirrors out: one
         bounce, no mirror in the mirror."""
-        p = self.program
         view = self._debug_view(frame.settings.debug_view)
-        p["u_view_proj"].write(gl_bytes(frame.camera.view_proj))
-        p["u_camera_pos"] = tuple(frame.camera.position)
-        p["u_clip_plane"] = tuple(frame.clip_plane)
-        p["u_ambient"] = (frame.settings.ambient * view.indirect,) * 3
-        p["u_debug_channel"] = view.channel
-        bind_sun_shadow(p, self.shadow, frame.settings)
-        bind_lamp_shadows(
-            p, self.lamp_shadows, frame.settings.lamp_shadows, frame.settings.fast_paths
-        )
-        p["u_ibl"] = bool(frame.settings.ibl and self.lighting is not None and view.indirect)
-        if self.lighting is not None:
-            self._bind_environment()
+        deferred = frame.settings.fast_paths and not frame.mirrored and view.channel == 0
+        lit = self.deferred_program if deferred else self.program
+        self._bind_lighting(lit, frame, view)
         lightmap = self.lightmap if frame.settings.lightmap else None
         if lightmap is not None:
             lightmap.use(LIGHTMAP_UNIT)
@@ -174,9 +195,45 @@ class PbrPass:
         drawn = self._drawn(frame)
         self._depth_prepass(frame, drawn)
         self.ctx.depth_func = "<="  # the pre-pass's own depths pass, anything behind them fails
+        if deferred:
+            gbuffer = self.gbuffer()
+            gbuffer.fbo.use()
+            # Each attachment takes the values as they are: its alpha is data (roughness,
+            # metallic, ...), and a panel drawn before this frame may have left blending on.
+            self.ctx.disable(moderngl.BLEND)
+            self._draw_primitives(self.gbuffer_program, self.gbuffer_vaos, frame, view, drawn)
+            gbuffer.target_fbo.use()
+            self._light_gbuffer(gbuffer)
+        else:
+            self._draw_primitives(self.program, self.vaos, frame, view, drawn)
+        self.ctx.depth_func = "<"
+        self.ctx.disable(moderngl.CULL_FACE)
+        self.ctx.front_face = "ccw"
+
+    def _bind_lighting(self, p: moderngl.Program, frame: Frame, view: DebugView) -> None:
+        """The per-frame uniforms and textures of the lighting (pbr_lighting.glsl)."""
+        p["u_camera_pos"] = tuple(frame.camera.position)
+        p["u_ambient"] = (frame.settings.ambient * view.indirect,) * 3
+        bind_sun_shadow(p, self.shadow, frame.settings)
+        bind_lamp_shadows(
+            p, self.lamp_shadows, frame.settings.lamp_shadows, frame.settings.fast_paths
+        )
+        p["u_ibl"] = bool(frame.settings.ibl and self.lighting is not None and view.indirect)
+        if self.lighting is not None:
+            self._bind_environment()
+
+    def _draw_primitives(
+        self, p: moderngl.Program, vaos: list, frame: Frame, view: DebugView, drawn: list[int]
+    ) -> None:
+        """Each drawn primitive with its material, forward-lit or into the G-buffer."""
+        p["u_view_proj"].write(gl_bytes(frame.camera.view_proj))
+        p["u_clip_plane"] = tuple(frame.clip_plane)
+        if p is self.program:
+            p["u_debug_channel"] = view.channel
+        lightmapped = frame.settings.lightmap and self.lightmap is not None
         masks = self.lamp_masks[bool(frame.settings.lamp_shadows)]
         for index in drawn:
-            prim, vao = self.primitives[index], self.vaos[index]
+            prim, vao = self.primitives[index], vaos[index]
             p["u_lamp_mask"] = masks[index] if frame.settings.fast_paths else self.all_lamps
             m = prim.material
             p["u_base_color"] = tuple(m.base_color)
@@ -186,7 +243,7 @@ class PbrPass:
             p["u_normal_scale"] = m.normal_texture.scale if m.normal_texture else 1.0
             p["u_occlusion_strength"] = m.occlusion_texture.scale if m.occlusion_texture else 0.0
             p["u_has_tangents"] = m.normal_texture is not None
-            p["u_has_lightmap"] = lightmap is not None and prim.has_lightmap_uvs
+            p["u_has_lightmap"] = lightmapped and prim.has_lightmap_uvs
             for unit, name in enumerate(TEXTURE_UNITS):
                 prim.textures[name].use(unit)
             prim.textures["emissive_tex"].use(EMISSIVE_UNIT)
@@ -195,9 +252,20 @@ class PbrPass:
             else:
                 self.ctx.enable(moderngl.CULL_FACE)
             vao.render(moderngl.TRIANGLES)
-        self.ctx.depth_func = "<"
-        self.ctx.disable(moderngl.CULL_FACE)
-        self.ctx.front_face = "ccw"
+
+    def _light_gbuffer(self, gbuffer: GBuffer) -> None:
+        """Light every pixel a surface covers, added to the emission the G-buffer pass left."""
+        gbuffer.use_textures()
+        ctx = self.ctx
+        ctx.disable(moderngl.CULL_FACE)
+        ctx.depth_func = ">"  # the triangle lies on the far plane: drawn where a surface is
+        gbuffer.target_fbo.depth_mask = False
+        ctx.enable(moderngl.BLEND)
+        ctx.blend_func = moderngl.ONE, moderngl.ONE
+        self.fullscreen.render(moderngl.TRIANGLES, vertices=3)
+        ctx.blend_func = moderngl.DEFAULT_BLENDING
+        ctx.disable(moderngl.BLEND)
+        gbuffer.target_fbo.depth_mask = True
 
     def _debug_view(self, name: str) -> DebugView:
         if name != self.view.name:

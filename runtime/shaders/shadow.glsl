@@ -117,11 +117,16 @@ float shadow_pcss(vec3 s, vec2 grad, float bias, mat2 rot) {
     return shadow_pcf(s, grad, bias, radius, rot);
 }
 
-// Visibility of the sun (0..1) at a world point with its geometric normal (facing the viewer)
-// and NdotL = dot(geometric_normal, toward the sun). Multiply the sun's direct term only.
-float sun_shadow(vec3 world_pos, vec3 geometric_normal, float NdotL) {
-    // Derivatives first, in uniform control flow; a triangle's points span its plane exactly.
-    vec3 face = cross(dFdx(world_pos), dFdy(world_pos));
+// The plane normal (unnormalized) of the triangle a fragment lies on, for sun_shadow: from
+// screen derivatives, so call it in uniform control flow; a triangle's points span its plane.
+vec3 shadow_face_normal(vec3 world_pos) {
+    return cross(dFdx(world_pos), dFdy(world_pos));
+}
+
+// Visibility of the sun (0..1) at a world point with its geometric normal (facing the viewer),
+// its triangle's shadow_face_normal and NdotL = dot(geometric_normal, toward the sun).
+// Multiply the sun's direct term only.
+float sun_shadow(vec3 world_pos, vec3 geometric_normal, vec3 face, float NdotL) {
     if (u_shadow_mode == 0) return 1.0;
     if (NdotL <= 0.0) return 0.0;  // the sun is behind the surface
     float cos_i = max(NdotL, 1e-3);

@@ -1,0 +1,52 @@
+// The PBR pass's deferred shading (runtime/passes/pbr.py): one full-screen triangle that
+// lights every pixel's Surface from the G-buffer (runtime/gbuffer.py, written by pbr.glsl with
+// PBR_GBUFFER) with the same pbr_lighting.glsl as the forward path, and adds it to the
+// emission already in the HDR target (blending ONE, ONE).
+//
+// Why: a software rasterizer runs a fragment shader on 8 pixels at once and pays for all 8
+// wherever a triangle covers fewer of them (GPUs pay the same way per 2x2 quad): in the cabin
+// the forward pass filled 61-71% of those lanes. Here the triangle covers the screen, so the
+// lighting, most of the pass's cost, runs once a pixel with full lanes.
+#include "pbr_lighting.glsl"
+
+#ifdef VERTEX_SHADER
+void main() {
+    vec2 p = vec2((gl_VertexID << 1) & 2, gl_VertexID & 2) * 2.0 - 1.0;
+    gl_ClipDistance[0] = 1.0;
+    // On the far plane, tested GREATER against the G-buffer's depth: drawn where a surface is.
+    gl_Position = vec4(p, 1.0, 1.0);
+}
+#endif
+
+#ifdef FRAGMENT_SHADER
+uniform sampler2D g_world_ao;
+uniform sampler2D g_normal_roughness;
+uniform sampler2D g_geometric_metallic;
+uniform sampler2D g_face_lamps;
+uniform sampler2D g_base_lightmapped;
+uniform sampler2D g_lightmap;
+
+layout(location = 0) out vec4 out_color;
+
+void main() {
+    ivec2 p = ivec2(gl_FragCoord.xy);
+    vec4 world_ao = texelFetch(g_world_ao, p, 0);
+    vec4 normal_roughness = texelFetch(g_normal_roughness, p, 0);
+    vec4 geometric_metallic = texelFetch(g_geometric_metallic, p, 0);
+    vec4 face_lamps = texelFetch(g_face_lamps, p, 0);
+    vec4 base_lightmapped = texelFetch(g_base_lightmapped, p, 0);
+    Surface s;
+    s.world = world_ao.xyz;
+    s.ao = world_ao.w;
+    s.N = normal_roughness.xyz;
+    s.roughness = normal_roughness.w;
+    s.Ng = geometric_metallic.xyz;
+    s.metallic = geometric_metallic.w;
+    s.face = face_lamps.xyz;
+    s.lamp_mask = int(face_lamps.w);
+    s.base = base_lightmapped.rgb;
+    s.has_lightmap = base_lightmapped.a > 0.5;
+    s.lightmap = texelFetch(g_lightmap, p, 0).rgb;
+    out_color = vec4(surface_radiance(s), 0.0);  // alpha: the emission's 1 stays 1
+}
+#endif
