@@ -50,8 +50,9 @@ class Settings:
     exposure: float = 0.0  # EV; scene-referred radiance is scaled by 2**exposure
     ambient: float = 0.03  # the small constant ambient used when IBL is off
     debug_view: str = "full"  # a runtime.debug_views name: a material channel or one light
-    # Culling and cheap early-outs that leave the picture as it is (runtime/culling.py); off
-    # draws and shades everything, the reference the tests and the bench compare against.
+    # Culling, cheap early-outs and deferred shading, which leave the picture as it is
+    # (runtime/culling.py, runtime/passes/pbr.py); off draws and shades everything forward,
+    # the reference the tests and the bench compare against.
     fast_paths: bool = True
 
 
