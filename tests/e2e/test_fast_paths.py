@@ -1,7 +1,8 @@
 """The fast paths keep the picture: every camera preset of the cabin drawn with culling, the
 lamp masks, the shadow bounds and deferred shading (Settings.fast_paths, the default) against
-the same frame with them off, which draws every primitive forward with every lamp. Mean FLIP < 0.01 per preset; and for the test to mean
-anything, some primitive is culled and some draw loses a lamp in at least one preset."""
+the same frame with them off, which draws every primitive forward with every lamp. Mean
+FLIP < 0.01 per preset; and for the test to mean anything, some primitive is culled and some
+draw loses a lamp in at least one preset."""
 
 from __future__ import annotations
 
