@@ -3,8 +3,9 @@
 pbr.glsl compiled with PBR_GBUFFER writes one Surface (runtime/shaders/pbr_lighting.glsl) a
 pixel; runtime/shaders/pbr_deferred.glsl reads them back with texelFetch. Float32 throughout,
 so the deferred frame shades the very values the forward path would (tests/runtime/
-test_deferred_shading.py and tests/e2e/test_fast_paths.py compare the two). The framebuffer shares the frame target's HDR colour
-(attachment 0: the emission, to which the lighting is added) and its depth-stencil buffer.
+test_deferred_shading.py and tests/e2e/test_fast_paths.py compare the two). The framebuffer
+shares the frame target's HDR colour (attachment 0: the emission, to which the lighting is
+added) and its depth-stencil buffer.
 """
 
 from __future__ import annotations
