@@ -31,6 +31,8 @@ from .scene import Scene
 
 log = logging.getLogger(__name__)
 
+KEPT_TARGETS = 3  # the frame's target and the two used before it (Renderer.resize)
+
 # numpy's OpenBLAS wakes a worker thread for any LAPACK call, even the sky pass's 4x4 inverse,
 # and that thread then spins for ~0.1 s: about 0.2 s of a core a frame, the core a software
 # rasterizer (llvmpipe) would draw on. A frame's numpy work is small; it runs on one thread.
@@ -104,6 +106,7 @@ class Renderer:
             self.scene_passes.append(self.ocean)
         self.passes: list[RenderPass] = [*self.scene_passes, self.mirror, self.post]
         self.target = self._make_target(size)
+        self._kept: dict[tuple[int, int], Target] = {}  # earlier targets, least recent first
 
     def _make_target(self, size: tuple[int, int]) -> Target:
         color = self.ctx.texture(size, 4, dtype="f2")
@@ -116,10 +119,20 @@ class Renderer:
         return Target(fbo, color, depth_stencil, size, gbuffer)
 
     def resize(self, size: tuple[int, int]) -> None:
-        if size != self.target.size:
-            old, self.target = self.target, self._make_target(size)
-            self.target.fbo.use()  # never release a bound framebuffer: GL then errs on the next
-            old.release(self.raw)
+        """Draw at `size` from now on. A few earlier targets stay allocated (KEPT_TARGETS),
+        the largest always: while the camera moves the window draws at scaled sizes, then
+        returns to the full one (runtime/motion_scale.py), and a full-size G-buffer takes
+        ~85 ms to allocate on llvmpipe, which the first frame after the stop would wait for."""
+        if size == self.target.size:
+            return
+        old = self.target
+        self.target = self._kept.pop(size, None) or self._make_target(size)
+        self.target.fbo.use()  # never release a bound framebuffer: GL then errs on the next
+        self._kept[old.size] = old
+        while len(self._kept) >= KEPT_TARGETS:
+            largest = max(self._kept, key=lambda s: s[0] * s[1])
+            least_recent = next(s for s in self._kept if s != largest)
+            self._kept.pop(least_recent).release(self.raw)
 
     def draw_scene(self, frame: Frame) -> None:
         """The scene passes: for the main view and again, reflected, by the mirror pass."""
@@ -150,6 +163,9 @@ class Renderer:
         for render_pass in self.passes:
             render_pass.release()
         self.target.release(self.raw)
+        for kept in self._kept.values():
+            kept.release(self.raw)
+        self._kept.clear()
 
     def frame(self, camera: Camera, time: float, settings: Settings) -> Frame:
         w, h = self.target.size
