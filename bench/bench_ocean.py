@@ -1,5 +1,6 @@
-"""Ocean benchmarks: the per-frame field update (GPU compute vs the numpy baseline that computes
-the same fields) at N = 256 and 512, and the time to draw the ocean at 1280x720 headless.
+"""Ocean benchmarks: the per-frame field update (GPU compute vs the CPU path that computes the
+same fields, runtime/ocean/fft_cpu.py, each as the runtime runs it: fields, upload, mipmaps) at
+N = 256 and 512, and the time to draw the ocean at 1280x720 headless.
 
 `run()` returns entries {name, value, unit, baseline, ratio}; ratio = baseline / value (> 1:
 the GPU path is faster). On Mesa llvmpipe the "GPU" is the CPU too, so expect ratios near 1
@@ -19,7 +20,7 @@ from seacabin.runtime.frame import Frame, Settings
 from seacabin.runtime.gl import check_gl_error, create_headless_context
 from seacabin.runtime.glsl import ProgramCache
 from seacabin.runtime.ocean import OceanSpectrum
-from seacabin.runtime.ocean.fft_cpu import fields_at
+from seacabin.runtime.ocean.fft_cpu import CpuOceanFFT
 from seacabin.runtime.ocean.fft_gpu import GpuOceanFFT
 from tests.runtime.test_ocean_pass import horizon_camera, ocean_pass, synthetic_scene, target
 
@@ -44,16 +45,17 @@ def _entry(name: str, value: float, unit: str, baseline: float | None) -> dict:
 def bench_update(ctx, programs: ProgramCache, n: int) -> dict:
     h0, cascades = osp.bake_h0(n, 250.0, 0.27, osp.SeaState(), seed=1)
     spectrum = OceanSpectrum(h0, tuple(c.patch_size for c in cascades), 1.0)
-    sim = GpuOceanFFT(ctx, programs, spectrum)
+    sim, cpu_sim = GpuOceanFFT(ctx, programs, spectrum), CpuOceanFFT(ctx, spectrum)
     clock = iter(np.arange(0.0, 100.0, 1.0 / 60.0))
 
-    def gpu() -> None:
-        sim.update(next(clock))
+    def update(backend) -> None:
+        backend.update(next(clock))
         ctx.finish()  # the work, not just its submission
 
-    gpu_s = _best_of(gpu)
-    cpu_s = _best_of(lambda: fields_at(spectrum, next(clock)))
+    gpu_s = _best_of(lambda: update(sim))
+    cpu_s = _best_of(lambda: update(cpu_sim))
     sim.release()
+    cpu_sim.release()
     check_gl_error(ctx, "bench update")
     return _entry(f"ocean update N={n} x{len(cascades)} cascades", gpu_s * 1e3, "ms", cpu_s * 1e3)
 

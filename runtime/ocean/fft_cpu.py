@@ -1,5 +1,6 @@
-"""The ocean's fields with numpy's FFT: the fallback where compute shaders are missing, the
-reference the GPU path is tested against, and the CPU baseline of the bench.
+"""The ocean's fields with a CPU FFT (scipy.fft's pocketfft): the fallback where compute shaders
+are missing or slower (a software rasterizer), the reference the GPU path is tested against,
+and the CPU baseline of the bench.
 
 Fields (Tessendorf 2001): h(k,t) = h0(k) e^{i w t} + conj(h0(-k)) e^{-i w t} with deep-water
 dispersion w = sqrt(g |k|) (the spectrum section, eqs. 40-44); slopes i k h (the slope/normal
@@ -20,6 +21,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+import scipy.fft
 
 from . import OceanSpectrum, field_texture
 
@@ -53,29 +55,67 @@ def spectra_at(spectrum: OceanSpectrum, cascade: int, t: float) -> dict[str, np.
     }
 
 
-def fields_at(spectrum: OceanSpectrum, t: float) -> Fields:
-    """The fields of every cascade at time t; row = z, column = x."""
-    c, n = spectrum.cascades, spectrum.n
-    disp = np.empty((c, n, n, 4), np.float32)
-    slope = np.empty((c, n, n, 4), np.float32)
-    for i in range(c):
-        s = spectra_at(spectrum, i, t)
-        packed = np.stack(
+class _Cascade(NamedTuple):
+    """What of one cascade's spectra does not change with time."""
+
+    omega: np.ndarray  # (N, N) float64 rad/s: the phase w t stays in double precision
+    h0: np.ndarray  # (N, N) complex64 h0(k)
+    h0_minus: np.ndarray  # (N, N) complex64 conj(h0(-k))
+    packing: np.ndarray  # (4, N, N) complex64: each packed transform's input over h(k, t)
+
+
+def _cascades(spectrum: OceanSpectrum) -> list[_Cascade]:
+    """Per cascade, the factors that turn h(k, t) into the four packed inputs of fields_at:
+    with the field multipliers of spectra_at, h + i dx = h (1 - lam kx/k), dz + i hx =
+    h (i lam kz/k - kx), hz + i dxx = h i (kz - lam kx^2/k), dzz + i dxz = -h lam kz (kz + i kx)/k.
+    """
+    out = []
+    for i in range(spectrum.cascades):
+        h0 = spectrum.h0[i].astype(np.float64)
+        kx, kz = spectrum.wavevectors(i)
+        k = np.hypot(kx, kz)
+        inv_k = np.divide(1.0, k, out=np.zeros_like(k), where=k > 0.0)
+        lam = spectrum.choppiness
+        packing = np.stack(
             [
-                s["h"] + 1j * s["dx"],
-                s["dz"] + 1j * s["hx"],
-                s["hz"] + 1j * s["dxx"],
-                s["dzz"] + 1j * s["dxz"],
+                1.0 - lam * kx * inv_k,
+                1j * lam * kz * inv_k - kx,
+                1j * (kz - lam * kx * kx * inv_k),
+                -lam * kz * inv_k * (kz + 1j * kx),
             ]
         )
-        # numpy's ifft2 divides by N^2; the ocean is the plain sum over k.
-        f = np.fft.ifft2(packed, axes=(-2, -1)) * (n * n)
+        out.append(
+            _Cascade(
+                np.sqrt(spectrum.gravity * k),
+                (h0[..., 0] + 1j * h0[..., 1]).astype(np.complex64),
+                (h0[..., 2] - 1j * h0[..., 3]).astype(np.complex64),
+                packing.astype(np.complex64),
+            )
+        )
+    return out
+
+
+def _fields(cascades: list[_Cascade], t: float) -> Fields:
+    c, n = len(cascades), cascades[0].h0.shape[0]
+    disp = np.empty((c, n, n, 4), np.float32)
+    slope = np.empty((c, n, n, 4), np.float32)
+    for i, cascade in enumerate(cascades):
+        e = np.exp(1j * cascade.omega * t).astype(np.complex64)
+        h = cascade.h0 * e + cascade.h0_minus * np.conj(e)
+        # norm="forward": the inverse transform unscaled, the ocean's plain sum over k.
+        f = scipy.fft.ifft2(cascade.packing * h, axes=(-2, -1), norm="forward", workers=-1)
         h, dx, dz, hx = f[0].real, f[0].imag, f[1].real, f[1].imag
         hz, dxx, dzz, dxz = f[2].real, f[2].imag, f[3].real, f[3].imag
         jac = (1.0 + dxx) * (1.0 + dzz) - dxz * dxz
         disp[i] = np.stack([dx, h, dz, jac], axis=-1)
         slope[i] = np.stack([hx, hz, dxx, dzz], axis=-1)
     return Fields(disp, slope)
+
+
+def fields_at(spectrum: OceanSpectrum, t: float) -> Fields:
+    """The fields of every cascade at time t; row = z, column = x. Single precision (pocketfft
+    through scipy.fft, on every core) but for the phase w t."""
+    return _fields(_cascades(spectrum), t)
 
 
 class CpuOceanFFT:
@@ -85,6 +125,7 @@ class CpuOceanFFT:
 
     def __init__(self, ctx, spectrum: OceanSpectrum) -> None:
         self.ctx, self.spectrum = ctx, spectrum
+        self._cascades = _cascades(spectrum)
         self.displacement = field_texture(ctx, spectrum.n, spectrum.cascades)
         self.slope = field_texture(ctx, spectrum.n, spectrum.cascades)
         self.time: float | None = None
@@ -93,9 +134,10 @@ class CpuOceanFFT:
         """Use another h0 / lambda (the runtime amplitude/choppiness controls); same grid only."""
         check_same_grid(self.spectrum, spectrum)
         self.spectrum, self.time = spectrum, None  # the fields are stale until update()
+        self._cascades = _cascades(spectrum)
 
     def update(self, t: float) -> None:
-        fields = fields_at(self.spectrum, t)
+        fields = _fields(self._cascades, t)
         for tex, data in zip(self.textures, fields, strict=True):
             tex.write(data.tobytes())
             tex.build_mipmaps()
