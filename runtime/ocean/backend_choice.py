@@ -1,6 +1,6 @@
-"""Which ocean evolution runs: the compute-shader path or numpy's FFT, picked by timing both.
+"""Which ocean evolution runs: the compute-shader path or the CPU FFT, picked by timing both.
 
-A software rasterizer (Mesa llvmpipe) runs the compute shaders on the same CPU cores as numpy
+A software rasterizer (Mesa llvmpipe) runs the compute shaders on the same CPU cores as the FFT
 and is the slower of the two there; a real GPU is far faster. Rather than guess from the
 renderer string, `choose_backend` times a few updates of each and keeps the faster; the result
 (with both timings) is what the log line and the viewer's panel show.
@@ -25,7 +25,7 @@ class BackendChoice:
     reason: str  # one line: why this backend
 
     def describe(self) -> str:
-        path = "compute shaders" if self.backend == "gpu" else "numpy FFT"
+        path = "compute shaders" if self.backend == "gpu" else "CPU FFT"
         return f"ocean: {path} ({self.reason})"
 
 
@@ -48,8 +48,8 @@ def choose_backend(timings: dict[str, float]) -> BackendChoice:
     if "gpu" not in timings:
         return BackendChoice("cpu", dict(timings), "no compute shaders")
     if "cpu" not in timings:
-        return BackendChoice("gpu", dict(timings), "numpy path not measured")
+        return BackendChoice("gpu", dict(timings), "CPU path not measured")
     gpu, cpu = timings["gpu"], timings["cpu"]
     backend = "gpu" if gpu <= cpu else "cpu"
-    reason = f"measured: compute {gpu:.1f} ms, numpy {cpu:.1f} ms"
+    reason = f"measured: compute {gpu:.1f} ms, CPU {cpu:.1f} ms"
     return BackendChoice(backend, dict(timings), reason)

@@ -1,4 +1,4 @@
-"""The FFT ocean (Tessendorf 2001): fields per frame on the GPU (or numpy), drawn as an
+"""The FFT ocean (Tessendorf 2001): fields per frame on the GPU (or the CPU), drawn as an
 instanced tile grid with runtime/shaders/ocean_surface.glsl into the bound HDR framebuffer.
 
 `update(time)` evolves the fields once per frame; `draw(frame)` may run several times per frame

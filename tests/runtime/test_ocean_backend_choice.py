@@ -1,5 +1,5 @@
 """The ocean backend follows the measurement: OceanPass(backend="auto") keeps whichever of the
-compute and numpy paths its timing says is faster (timings injected, both ways round), says
+compute and CPU paths its timing says is faster (timings injected, both ways round), says
 which in its log line and backend_choice, and the real timer measures a finished update (a
 sleep of known length inside update shows up in the time)."""
 
@@ -32,7 +32,7 @@ def test_auto_keeps_the_faster_backend(module_ctx, scene, caplog, gpu_ms, cpu_ms
         assert ocean.sim.backend == want
         assert ocean.backend_choice.ms == timings
         line = ocean.backend_choice.describe()
-        name = "numpy FFT" if want == "cpu" else "compute shaders"
+        name = "CPU FFT" if want == "cpu" else "compute shaders"
         assert line.startswith(f"ocean: {name} (") and f"compute {gpu_ms:.1f} ms" in line
         assert line in caplog.text
         stats = Stats(size=(1280, 720), ocean_backend=line)
