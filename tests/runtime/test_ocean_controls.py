@@ -8,7 +8,7 @@ Independent references and tolerances:
 - lambda = 0 removes the horizontal displacement and its derivatives (Dx = Dz = Dxx = Dzz = 0,
   so J = 1) and leaves h, dh/dx, dh/dz as they were: within 1e-5 of the field's max (the
   height's float32 FFT shares its transform with Dx, so rounding from one shows in the other).
-- GPU and numpy paths with the same controls applied agree as in test_ocean_fft.py:
+- GPU and CPU paths with the same controls applied agree as in test_ocean_fft.py:
   max |GPU - numpy| < 1e-4 x max |numpy| per channel (J compared as J - 1).
 - The foam threshold's Gaussian has sigma^2 = lambda^2 a^2 sum k^2 |h0|^2 + width^2, so it
   depends on lambda a only: (a = 2, lambda = 0.5) gives the baked (1, 1) threshold.

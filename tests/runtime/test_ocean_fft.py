@@ -1,4 +1,5 @@
-"""The ocean's per-frame fields: GPU compute path (runtime/ocean/fft_gpu.py) and numpy path.
+"""The ocean's per-frame fields: GPU compute path (runtime/ocean/fft_gpu.py) and CPU path
+(runtime/ocean/fft_cpu.py).
 
 Independent references and tolerances:
 - GPU FFT vs numpy.fft.ifft2 (times N^2, our unnormalised sum) of random complex data:
@@ -12,7 +13,7 @@ Independent references and tolerances:
   the wind.
 - RMS height of realised fields (8 seeds) vs the square root of the Phillips integral in closed
   form, (alpha/2) l L K1(2l/L): within 5 % (sampling error ~1 %).
-- GPU and numpy paths give the same fields: per channel, max |GPU - numpy| < 1e-4 x max |numpy|,
+- GPU and CPU paths give the same fields: per channel, max |GPU - CPU| < 1e-4 x max |CPU|,
   at t = 0, 3 s and 1000 s (the phase is kept in double precision).
 """
 
