@@ -1,6 +1,6 @@
 """Still frame at 1280x720 on llvmpipe for every camera preset of the cabin: today's renderer
 against the renderer at commit OLD_COMMIT, in the same run, plus today's renderer with its
-culling and early-outs off (Settings.fast_paths=False).
+culling, early-outs and deferred shading off (Settings.fast_paths=False).
 
 The old commit runs from a `git worktree add` of it in a temporary folder, with this .venv's
 python and PYTHONPATH at that worktree (bench/frame_worker.py is written against the runtime

@@ -31,7 +31,7 @@ from .scene import Scene
 
 log = logging.getLogger(__name__)
 
-KEPT_TARGETS = 3  # the frame's target and the two used before it (Renderer.resize)
+KEPT_TARGETS = 3  # the frame's target and two earlier ones, the largest among them (resize)
 
 # numpy's OpenBLAS wakes a worker thread for any LAPACK call, even the sky pass's 4x4 inverse,
 # and that thread then spins for ~0.1 s: about 0.2 s of a core a frame, the core a software

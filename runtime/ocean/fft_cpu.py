@@ -34,7 +34,9 @@ class Fields(NamedTuple):
 
 
 def spectra_at(spectrum: OceanSpectrum, cascade: int, t: float) -> dict[str, np.ndarray]:
-    """The eight complex spectra of one cascade at time t (complex128, (N, N) each)."""
+    """The eight complex spectra of one cascade at time t (complex128, (N, N) each): the
+    fields' definitions in double precision, which _cascades folds into four multipliers and
+    the tests check the fields against."""
     h0 = spectrum.h0[cascade].astype(np.float64)
     kx, kz = spectrum.wavevectors(cascade)
     k = np.hypot(kx, kz)
@@ -119,7 +121,8 @@ def fields_at(spectrum: OceanSpectrum, t: float) -> Fields:
 
 
 class CpuOceanFFT:
-    """Fields computed with numpy and uploaded to the same textures the GPU path fills."""
+    """Fields computed on the CPU (_fields) and uploaded to the same textures the GPU path
+    fills."""
 
     backend = "cpu"
 
