@@ -6,7 +6,8 @@ baked before lamps had cubes, lights unshadowed. All cubes go into one 2D textur
 layers a lamp in the cube-face order, which runtime/shaders/cube_face.glsl samples as a cube:
 one sampler and one texture unit however many lamps there are. With the fast paths on, a
 second, coarse array (cube_bounds) gives the shader exact early-outs: a receiver nearer than
-every distance its search taps can read is lit, one in the umbra of all of them is dark.
+every distance its search taps can read is lit, one whose filter taps can only read nearer
+distances is dark.
 """
 
 from __future__ import annotations
@@ -28,7 +29,11 @@ BOUNDS_UNIT = 20  # above the sun shadow's depth bounds (runtime/shadow_map.py)
 MAX_LAMPS = 8  # runtime/shaders/lamp_shadow.glsl LAMP_SHADOW_MAX
 FILTER_TAPS = 16  # runtime/shaders/lamp_shadow.glsl LAMP_FILTER_TAPS
 MAX_ANGLE = 0.35  # runtime/shaders/lamp_shadow.glsl LAMP_MAX_ANGLE
-BOUNDS_SIZE = 16  # bounds texels per cube face side
+# Filter angles (radians) cube_bounds gives the farthest distance within; the shader's
+# LAMP_UMBRA_ANGLES. A lamp behind its shade filters over ~R / 0.12 m = 0.25 rad.
+UMBRA_ANGLES = (0.15, 0.25, MAX_ANGLE)
+BOUNDS_SIZE = 32  # bounds texels per cube face side
+BOUNDS_TILE = 16  # cube texels a side of the tiles the bounds are gathered from
 _NOTHING = 1.0e4  # metres, as bake/lamp_cubes.py EMPTY
 
 
@@ -41,7 +46,8 @@ class LampShadows:
     # MAX_LAMPS: metres beyond which lamp i's cube shadows everything (runtime/culling.py);
     # infinity for a lamp without a cube or one that sees nothing in some direction.
     reach: list[float] = field(default_factory=lambda: [np.inf] * MAX_LAMPS)
-    # (BOUNDS_SIZE, BOUNDS_SIZE, 6 * cubes) RG32F: cube_bounds of each cube; None: no fast path.
+    # (BOUNDS_SIZE, BOUNDS_SIZE, 6 * cubes) RGBA32F: cube_bounds of each cube; None: no fast
+    # path.
     bounds: moderngl.TextureArray | None = None
 
     def release(self) -> None:
@@ -91,8 +97,8 @@ def load_lamp_shadows(ctx: moderngl.Context, bakeset: BakedSet, lamps: list) -> 
             reach[i] = cube_reach(cubes[layer[i] // 6], 2 / n)
     faces = _faces(ctx, np.concatenate(cubes).reshape(-1, n, n))
     bounds = None
-    if n % BOUNDS_SIZE == 0:
-        per_cube = [cube_bounds(c.reshape(6, n, n), BOUNDS_SIZE) for c in cubes]
+    if n % BOUNDS_SIZE == 0 and n % BOUNDS_TILE == 0:
+        per_cube = [cube_bounds(c.reshape(6, n, n), BOUNDS_SIZE, BOUNDS_TILE) for c in cubes]
         bounds = _faces(ctx, np.concatenate(per_cube))
     return LampShadows(faces, layer, radius, 2 / n, reach, bounds)
 
@@ -134,15 +140,16 @@ def _regions(n: int, cells: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def cube_bounds(cube: np.ndarray, cells: int, tile: int = 8) -> np.ndarray:
-    """(6 * cells, cells, cells, 2) float32: for each bounds cell, the min and max distance
-    stored in any texel a lamp_visibility tap (lamp_shadow.glsl) can read for a receiver whose
-    lamp direction lies in the cell.
+    """(6, cells, cells, 4) float32: for each bounds cell, the least distance stored in
+    any texel a lamp_visibility search tap (lamp_shadow.glsl) can read for a receiver whose lamp
+    direction lies in the cell, then the greatest within each of UMBRA_ANGLES of it.
 
-    A tap looks along dir + T o.x + B o.y with |o| <= MAX_ANGLE, so within atan(MAX_ANGLE) of
-    dir; dir lies within the cell's radius of its centre, and the texel the tap reads lies in
-    a tile of `tile`² texels within the largest tile radius of its centre. A tile enters a
-    cell's bounds when the angle between the centres is at most the sum of the three
-    (conservative, so the shader's early-outs are exact): one cosine threshold per cell.
+    A tap looks along dir + T o.x + B o.y with |o| <= an angle a (MAX_ANGLE for the search, the
+    filter angle for the filter), so within atan(a) of dir; dir lies within the cell's radius
+    of its centre, and the texel the tap reads lies in a tile of `tile`² texels within the
+    largest tile radius of its centre. A tile enters a cell's bounds for an angle when the
+    angle between the centres is at most the sum of the three (conservative, so the shader's
+    early-outs are exact): one cosine threshold per cell and angle.
     """
     n = cube.shape[1]
     tile = min(tile, n)
@@ -153,14 +160,24 @@ def cube_bounds(cube: np.ndarray, cells: int, tile: int = 8) -> np.ndarray:
     lo, hi = tiles.min(axis=(2, 4)).reshape(-1), tiles.max(axis=(2, 4)).reshape(-1)
     tile_dir, tile_radius = _regions(n, k)
     cell_dir, cell_radius = _regions(n, cells)
-    reach = np.arctan(MAX_ANGLE) + 1e-4  # radians, and a margin for the shader's rounding
-    min_cos = np.cos(np.minimum(cell_radius + reach + tile_radius.max(), np.pi))
-    out = np.empty((len(cell_dir), 2), np.float32)
+    tile_dir32, cell_dir32 = tile_dir.astype(np.float32), cell_dir.astype(np.float32)
+
+    def min_cos(angle: float) -> np.ndarray:  # 1e-4: a margin for the shader's rounding
+        reach = cell_radius + np.arctan(angle) + 1e-4 + tile_radius.max()
+        # less 1e-6: the float32 dot products below err by less
+        return np.cos(np.minimum(reach, np.pi)) - 1e-6
+
+    search = min_cos(MAX_ANGLE)
+    umbra = [min_cos(a) for a in UMBRA_ANGLES]
+    out = np.empty((len(cell_dir), 1 + len(UMBRA_ANGLES)), np.float32)
     for start in range(0, len(cell_dir), 64):
-        near = cell_dir[start : start + 64] @ tile_dir.T >= min_cos[start : start + 64, None]
-        out[start : start + 64, 0] = np.where(near, lo[None, :], np.inf).min(axis=1)
-        out[start : start + 64, 1] = np.where(near, hi[None, :], -np.inf).max(axis=1)
-    return out.reshape(6, cells, cells, 2)
+        rows = slice(start, start + 64)
+        cos = cell_dir32[rows] @ tile_dir32.T
+        out[rows, 0] = np.where(cos >= search[rows, None], lo[None, :], np.inf).min(axis=1)
+        for level, threshold in enumerate(umbra, start=1):
+            near = cos >= threshold[rows, None]
+            out[rows, level] = np.where(near, hi[None, :], -np.inf).max(axis=1)
+    return out.reshape(6, cells, cells, out.shape[1])
 
 
 def cube_reach(cube: np.ndarray, texel_angle: float) -> float:

@@ -52,6 +52,8 @@ FUZZ_RECORDS = "tests/fuzz/test_fuzz_records.py"
 CULLING = "tests/runtime/test_culling.py"
 FAST_PATHS = "tests/e2e/test_fast_paths.py"
 DEPTH_BOUNDS = "tests/runtime/test_shadow_depth_bounds.py"
+LAMP_BOUNDS = "tests/runtime/test_lamp_bounds.py"
+LAMP_EARLY_OUTS = "tests/runtime/test_lamp_early_outs.py"
 OCEAN_CHOICE = "tests/runtime/test_ocean_backend_choice.py"
 MOTION_SCALE = "tests/runtime/test_motion_scale.py"
 VIEWER_WINDOW = (
@@ -605,6 +607,34 @@ MUTANTS = (
         "planes = frustum_planes(frame.camera.view_proj) if",
         "planes = frustum_planes(frame.camera.view_proj.T) if",
         (FAST_PATHS,),
+    ),
+    Mutant(
+        "lamp-umbra-bounds-of-the-least",
+        "runtime/lamp_shadows.py",
+        "out[rows, level] = np.where(near, hi[None, :], -np.inf).max(axis=1)",
+        "out[rows, level] = np.where(near, lo[None, :], -np.inf).max(axis=1)",
+        (LAMP_BOUNDS,),
+    ),
+    Mutant(
+        "lamp-bounds-without-tile-radius",
+        "runtime/lamp_shadows.py",
+        "reach = cell_radius + np.arctan(angle) + 1e-4 + tile_radius.max()",
+        "reach = cell_radius + np.arctan(angle) + 1e-4",
+        (LAMP_BOUNDS,),
+    ),
+    Mutant(
+        "lamp-umbra-smallest-angle",
+        "runtime/shaders/lamp_shadow.glsl",
+        "return angle <= LAMP_UMBRA_ANGLES.x ? b.y : angle <= LAMP_UMBRA_ANGLES.y ? b.z : b.w;",
+        "return b.y;",
+        (LAMP_EARLY_OUTS,),
+    ),
+    Mutant(
+        "lamp-umbra-without-first-tap",
+        "runtime/shaders/lamp_shadow.glsl",
+        "if (far < ref && first <= widest && first <= first_cone) return 0.0;",
+        "if (far < ref) return 0.0;",
+        (LAMP_EARLY_OUTS,),
     ),
     Mutant(
         "lamp-reach-too-short",

@@ -17,14 +17,16 @@ const int LAMP_SHADOW_MAX = 8;          // runtime/scene.py MAX_LAMPS
 const int LAMP_SEARCH_TAPS = 12;
 const int LAMP_FILTER_TAPS = 16;
 const float LAMP_MAX_ANGLE = 0.35;      // radians: caps the search and the filter
+const vec3 LAMP_UMBRA_ANGLES = vec3(0.15, 0.25, LAMP_MAX_ANGLE);  // runtime/lamp_shadows.py
 
 uniform sampler2DArray u_lamp_shadows;  // R32F radial distance (m), nearest; 6 layers a cube
 uniform int u_lamp_layer[LAMP_SHADOW_MAX];           // first layer of lamp i's cube; -1: none
 uniform float u_lamp_radius[LAMP_SHADOW_MAX];        // metres
 uniform float u_lamp_texel_angle;                    // radians per cube texel (2 / size)
 uniform vec2 u_lamp_poisson[LAMP_FILTER_TAPS];       // unit disk, centre first
-// Per cell of each cube face (runtime/lamp_shadows.py cube_bounds), the (min, max) distance
-// in any texel a search tap can read for a receiver whose direction lies in the cell.
+// Per cell of each cube face (runtime/lamp_shadows.py cube_bounds), for a receiver whose
+// direction lies in the cell: the least distance in any texel a search tap can read (x), and
+// the greatest in any texel a filter tap can read at each of LAMP_UMBRA_ANGLES (yzw).
 uniform bool u_lamp_bounds_on;
 uniform sampler2DArray u_lamp_bounds;
 
@@ -32,6 +34,12 @@ uniform sampler2DArray u_lamp_bounds;
 float lamp_distance(int first_layer, vec3 r) {
     vec3 c = cube_face_coord(r);
     return texture(u_lamp_shadows, vec3(c.xy, float(first_layer) + c.z)).r;
+}
+
+// The greatest distance a filter tap at up to `angle` can read, from the bounds b.
+float lamp_farthest(vec4 b, float angle) {
+    angle *= 1.001;  // above the rounding of the angle the filter computes
+    return angle <= LAMP_UMBRA_ANGLES.x ? b.y : angle <= LAMP_UMBRA_ANGLES.y ? b.z : b.w;
 }
 
 // 0..1: how much of lamp i reaches `world` (geometric normal Ng facing the viewer).
@@ -47,16 +55,22 @@ float lamp_visibility(int i, vec3 lamp_pos, vec3 world, vec3 Ng) {
     vec3 T = normalize(cross(helper, dir));
     vec3 B = cross(dir, T);
     float R = u_lamp_radius[i];
+    vec4 b = vec4(0.0, vec3(1.0e30));  // bounds that decide nothing
     if (u_lamp_bounds_on) {
-        // Exact early-outs, the answers the taps below would give: every tap reads s >= ref
-        // (no blocker: lit), or every tap reads s <= max < ref inside its cone, whose test
-        // R (1/s - 1/dr) + texel >= |o| holds for the largest |o| at the largest s (umbra).
         vec3 c = cube_face_coord(dir);
-        vec2 b = texture(u_lamp_bounds, vec3(c.xy, float(layer) + c.z)).rg;
-        if (b.x >= ref) return 1.0;
-        float cone = R * (1.0 / b.y - 1.0 / dr) + u_lamp_texel_angle;
-        if (b.y < ref && cone >= LAMP_MAX_ANGLE * 1.001) return 0.0;
+        b = texture(u_lamp_bounds, vec3(c.xy, float(layer) + c.z));
     }
+    // Exact early-outs, the answers the taps below would give. Lit: every search tap reads
+    // s >= ref, no blocker. Dark: the filter angle shrinks as the blockers' mean distance grows,
+    // and they lie no nearer than b.x, so it is at most `widest`; when every texel within that
+    // reads s <= far < ref, every filter tap is dark, and so is the search's first tap, which
+    // then counts as a blocker (its |o| is within the cone at s <= far).
+    if (b.x >= ref) return 1.0;
+    float widest = clamp(R * (1.0 / b.x - 1.0 / dr), u_lamp_texel_angle, LAMP_MAX_ANGLE);
+    float far = lamp_farthest(b, widest);
+    float first = length(u_lamp_poisson[0]) * LAMP_MAX_ANGLE * 1.001;
+    float first_cone = R * (1.0 / far - 1.0 / dr) + u_lamp_texel_angle;
+    if (far < ref && first <= widest && first <= first_cone) return 0.0;
     mat2 rot = shadow_rotation();
 
     float blocker_sum = 0.0;
@@ -75,6 +89,7 @@ float lamp_visibility(int i, vec3 lamp_pos, vec3 world, vec3 Ng) {
     if (blockers == float(LAMP_SEARCH_TAPS)) return 0.0;
     float db = blocker_sum / blockers;
     float angle = clamp(R * (dr - db) / (db * dr), u_lamp_texel_angle, LAMP_MAX_ANGLE);
+    if (lamp_farthest(b, angle) < ref) return 0.0;  // the same umbra test, at the found angle
     float lit = 0.0;
     for (int k = 0; k < LAMP_FILTER_TAPS; ++k) {
         vec2 o = rot * u_lamp_poisson[k] * angle;
