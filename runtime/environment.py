@@ -1,7 +1,9 @@
 """The baked lighting environment on the GPU: sky and probe cubes, SH9, the BRDF LUT.
 
 Reads the `ibl` and `brdf_lut` steps of the baked set (bake/steps/ibl.py, brdf_lut.py). Probes
-are looked up with box projection inside their influence box; elsewhere the sky is used.
+are looked up with box projection inside their influence box; elsewhere the sky is used. The
+PBR pass reads every prefiltered cube from one cube-map array (runtime/cube_array.py): the
+probes' in their slots, then the sky's; the bake makes them all one size.
 """
 
 from __future__ import annotations
@@ -13,9 +15,11 @@ import numpy as np
 
 from .bakeset import BakedSet, BakedSetError
 from .contract import BrdfLutData, IblData, IblEnvironment, IblProbe
+from .cube_array import CubeArray
 from .ibl_textures import KTX2Error, load_cubemap, load_lut
 
 MAX_PROBES = 2  # the shader's probe slots (the cabin has a room and a terrace probe)
+SKY_LAYER = MAX_PROBES  # the sky's layer of Lighting.specular; slots without a probe repeat it
 
 
 @dataclass
@@ -35,6 +39,7 @@ class Lighting:
     lut: moderngl.Texture
     skybox: moderngl.TextureCube
     horizon_radiance: np.ndarray | None
+    specular: CubeArray  # layers: the probes' prefiltered cubes, then the sky's (SKY_LAYER)
 
 
 def _cube(ctx, bakeset: BakedSet, rel: str) -> moderngl.TextureCube:
@@ -65,6 +70,11 @@ def _environment(ctx, bakeset: BakedSet, data: IblEnvironment) -> Environment:
     return env
 
 
+def _layout(env: Environment) -> tuple:
+    cube = env.specular
+    return (cube.size[0], cube.components, cube.dtype, env.levels)
+
+
 def load_lighting(ctx: moderngl.Context, bakeset: BakedSet) -> Lighting | None:
     """The IBL resources, or None when the set was baked without the ibl step."""
     if not (bakeset.has_step(IblData.STEP) and bakeset.has_step(BrdfLutData.STEP)):
@@ -80,4 +90,15 @@ def load_lighting(ctx: moderngl.Context, bakeset: BakedSet) -> Lighting | None:
     display = data.sky.display
     skybox = _cube(ctx, bakeset, display) if display else sky.specular
     horizon = data.sky.horizon_radiance
-    return Lighting(sky, probes[:MAX_PROBES], lut, skybox, np.asarray(horizon) if horizon else None)
+    probes = probes[:MAX_PROBES]
+    for env, probe in zip(probes, data.probes, strict=False):
+        if _layout(env) != _layout(sky):
+            raise BakedSetError(
+                bakeset.path(_file(bakeset, probe, "specular.ktx2")),
+                f"specular cube is {_layout(env)}, the sky's {_layout(sky)} (size, channels, "
+                "type, levels): one set bakes them alike",
+            )
+    slots = [env.specular for env in probes] + [sky.specular] * (MAX_PROBES - len(probes))
+    specular = CubeArray(ctx, [*slots, sky.specular], sky.levels)
+    horizon_radiance = np.asarray(horizon) if horizon else None
+    return Lighting(sky, probes, lut, skybox, horizon_radiance, specular)

@@ -53,6 +53,7 @@ CULLING = "tests/runtime/test_culling.py"
 FAST_PATHS = "tests/e2e/test_fast_paths.py"
 DEPTH_BOUNDS = "tests/runtime/test_shadow_depth_bounds.py"
 LAMP_BOUNDS = "tests/runtime/test_lamp_bounds.py"
+CUBE_ARRAY = "tests/runtime/test_cube_array.py"
 LAMP_EARLY_OUTS = "tests/runtime/test_lamp_early_outs.py"
 OCEAN_CHOICE = "tests/runtime/test_ocean_backend_choice.py"
 MOTION_SCALE = "tests/runtime/test_motion_scale.py"
@@ -607,6 +608,41 @@ MUTANTS = (
         "planes = frustum_planes(frame.camera.view_proj) if",
         "planes = frustum_planes(frame.camera.view_proj.T) if",
         (FAST_PATHS,),
+    ),
+    Mutant(
+        "probe-box-without-fade",
+        "runtime/shaders/pbr_lighting.glsl",
+        "    return 1.0 - smoothstep(0.0, u_probe_margin, length(outside));",
+        "    return length(outside) > 0.0 ? 0.0 : 1.0;",
+        (f"{FIXTURE_ROOM}::test_no_sky_light_on_the_probe_box_boundary",),
+    ),
+    Mutant(
+        "ibl-array-layers-out-of-order",
+        "runtime/environment.py",
+        "specular = CubeArray(ctx, [*slots, sky.specular], sky.levels)",
+        "specular = CubeArray(ctx, [sky.specular, *slots], sky.levels)",
+        (CUBE_MIPS,),
+    ),
+    Mutant(
+        "ibl-array-first-level-only",
+        "runtime/cube_array.py",
+        "            for level in range(levels):",
+        "            for level in range(1):",
+        (CUBE_ARRAY,),
+    ),
+    Mutant(
+        "ibl-loop-ends-at-the-first-layer",
+        "runtime/shaders/pbr_lighting.glsl",
+        "        if (layer >= last) break;",
+        "        if (layer >= 0) break;",
+        (SHADING,),
+    ),
+    Mutant(
+        "ibl-loop-forgets-the-sky",
+        "runtime/shaders/pbr_lighting.glsl",
+        "    if (sky > 0.0) last = MAX_PROBES;",
+        "",
+        (SHADING,),
     ),
     Mutant(
         "lamp-umbra-bounds-of-the-least",

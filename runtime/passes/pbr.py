@@ -15,9 +15,10 @@ from collections.abc import Callable
 import moderngl
 import numpy as np
 
+from ..cube_array import set_array_sampler
 from ..culling import box_outside_planes, frustum_planes, lamp_mask
 from ..debug_views import ALL_LAMPS, DebugView, find
-from ..environment import MAX_PROBES, Lighting
+from ..environment import MAX_PROBES, SKY_LAYER, Lighting
 from ..frame import Frame
 from ..gbuffer import FIRST_UNIT as GBUFFER_UNIT
 from ..gbuffer import LAYOUT as GBUFFER_LAYOUT
@@ -32,7 +33,7 @@ from ..scene import MAX_LAMPS, GpuPrimitive, Sun
 from ..shadow_map import ShadowMap, bind_sun_shadow
 
 TEXTURE_UNITS = ("base_color_tex", "metal_rough_tex", "normal_tex", "occlusion_tex")
-IBL_UNITS = {"u_brdf_lut": 4, "u_sky_specular": 5, "u_probe_specular0": 6, "u_probe_specular1": 7}
+IBL_UNITS = {"u_brdf_lut": 4, "u_specular": 5}
 EMISSIVE_UNIT = 9  # above the shadow map's unit (runtime/shadow_map.py)
 # Probe influence fades over this distance outside its box: more than a wall's thickness and
 # the cabin's 0.14 m between the room and terrace boxes, less than a room.
@@ -74,9 +75,9 @@ class PbrPass:
                 p[name] = unit
             p["emissive_tex"] = EMISSIVE_UNIT
             p["lightmap_tex"] = LIGHTMAP_UNIT
-        for p in self.lighting_programs:
-            for name, unit in IBL_UNITS.items():  # even without IBL: samplers must not share
-                p[name] = unit
+        for p in self.lighting_programs:  # even without IBL: samplers must not share units
+            p["u_brdf_lut"] = IBL_UNITS["u_brdf_lut"]
+            set_array_sampler(p, "u_specular", IBL_UNITS["u_specular"])
         for unit, name in enumerate(GBUFFER_LAYOUT, start=GBUFFER_UNIT):
             self.deferred_program[name] = unit
         layout = "3f 3f 4f 2f 2f"
@@ -123,33 +124,28 @@ class PbrPass:
 
     def _set_environment_of(self, p: moderngl.Program, lighting: Lighting) -> None:
         p["u_sky_sh"].write(lighting.sky.sh9.astype("f4").tobytes())
-        p["u_sky_levels"] = float(lighting.sky.levels)
+        p["u_specular_levels"] = float(lighting.sky.levels)  # every layer's (environment.py)
+        p["u_specular_layers"] = SKY_LAYER + 1
         probes = lighting.probes[:MAX_PROBES]
         p["u_probe_count"] = len(probes)
         p["u_probe_margin"] = PROBE_MARGIN
         sh = np.zeros((9 * MAX_PROBES, 3), "f4")
-        levels = np.ones(MAX_PROBES, "f4")
         vec = {k: np.zeros((MAX_PROBES, 3), "f4") for k in ("pos", "min", "max")}
         for i, probe in enumerate(probes):
             sh[9 * i : 9 * i + 9] = probe.sh9
-            levels[i] = probe.levels
             vec["pos"][i], vec["min"][i], vec["max"][i] = (
                 probe.position,
                 probe.box_min,
                 probe.box_max,
             )
         p["u_probe_sh"].write(sh.tobytes())
-        p["u_probe_levels"].write(levels.tobytes())
         for key, value in vec.items():
             p[f"u_probe_{key}"].write(value.tobytes())
 
     def _bind_environment(self) -> None:
         lighting = self.lighting
         lighting.lut.use(IBL_UNITS["u_brdf_lut"])
-        lighting.sky.specular.use(IBL_UNITS["u_sky_specular"])
-        probes = lighting.probes + [lighting.sky] * (MAX_PROBES - len(lighting.probes))
-        probes[0].specular.use(IBL_UNITS["u_probe_specular0"])
-        probes[1].specular.use(IBL_UNITS["u_probe_specular1"])
+        lighting.specular.use(IBL_UNITS["u_specular"])
 
     def _set_lights(self, view: DebugView) -> None:
         """The lights' uniforms; a light the debug view leaves out gets zero intensity."""

@@ -21,9 +21,20 @@ vec3 ibl_sh9_irradiance(vec3 sh[9], vec3 n) {
     return max(e, vec3(0.0));
 }
 
-// Prefiltered radiance along r for a perceptual roughness (mip = roughness * (levels - 1)).
+// The mip level that holds a perceptual roughness: roughness * (levels - 1).
+float ibl_specular_lod(float roughness, float levels) {
+    return clamp(roughness, 0.0, 1.0) * (levels - 1.0);
+}
+
+// Prefiltered radiance along r for a perceptual roughness.
 vec3 ibl_prefiltered(samplerCube specular, vec3 r, float roughness, float levels) {
-    return textureLod(specular, r, clamp(roughness, 0.0, 1.0) * (levels - 1.0)).rgb;
+    return textureLod(specular, r, ibl_specular_lod(roughness, levels)).rgb;
+}
+
+// The same from one layer of a cube-map array (runtime/cube_array.py).
+vec3 ibl_prefiltered_layer(samplerCubeArray specular, int layer, vec3 r, float roughness,
+                           float levels) {
+    return textureLod(specular, vec4(r, float(layer)), ibl_specular_lod(roughness, levels)).rgb;
 }
 
 // Split-sum BRDF terms (A, B) at (N.V, roughness); texel centres are at (i + 0.5) / size,

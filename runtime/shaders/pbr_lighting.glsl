@@ -44,13 +44,13 @@ const int MAX_PROBES = 2;
 uniform bool u_ibl;
 uniform sampler2D u_brdf_lut;
 uniform vec3 u_sky_sh[9];
-uniform samplerCube u_sky_specular;
-uniform float u_sky_levels;
+// Prefiltered specular light (runtime/environment.py): probe i in layer i, the sky in layer
+// MAX_PROBES (a slot without a probe repeats it), all with the same levels.
+uniform samplerCubeArray u_specular;
+uniform float u_specular_levels;
+uniform int u_specular_layers;       // MAX_PROBES + 1; a uniform, so the loop stays a loop
 uniform int u_probe_count;
 uniform vec3 u_probe_sh[9 * MAX_PROBES];
-uniform samplerCube u_probe_specular0;
-uniform samplerCube u_probe_specular1;
-uniform float u_probe_levels[MAX_PROBES];
 uniform vec3 u_probe_pos[MAX_PROBES];
 uniform vec3 u_probe_min[MAX_PROBES];
 uniform vec3 u_probe_max[MAX_PROBES];
@@ -87,10 +87,32 @@ float probe_weights(vec3 p, out float w[MAX_PROBES]) {
     return left;
 }
 
-vec3 probe_prefiltered(int i, vec3 p, vec3 R, float roughness) {
-    vec3 dir = ibl_box_project(p, R, u_probe_pos[i], u_probe_min[i], u_probe_max[i]);
-    if (i == 0) return ibl_prefiltered(u_probe_specular0, dir, roughness, u_probe_levels[0]);
-    return ibl_prefiltered(u_probe_specular1, dir, roughness, u_probe_levels[1]);
+// The probes' and the sky's prefiltered light along R at p, blended by their weights (w, then
+// the sky's). A loop over the array's layers that ends after the last layer the pixel weighs:
+// a software rasterizer runs both sides of every branch but leaves a loop once none of its
+// pixels is in it, so inside the room probe's box a pixel pays for one lookup, not three (the
+// probe arrays indexed by the loop's layer cost llvmpipe a gather each, far less).
+vec3 prefiltered_light(vec3 p, vec3 R, float roughness, float w[MAX_PROBES], float sky) {
+    float weight[MAX_PROBES + 1];
+    int last = 0;
+    for (int i = 0; i < MAX_PROBES; ++i) {
+        weight[i] = w[i];
+        if (w[i] > 0.0) last = i;
+    }
+    weight[MAX_PROBES] = sky;
+    if (sky > 0.0) last = MAX_PROBES;
+    vec3 light = vec3(0.0);
+    for (int layer = 0; layer < u_specular_layers; ++layer) {
+        if (weight[layer] > 0.0) {
+            int i = min(layer, MAX_PROBES - 1);  // in bounds on the sky's layer too
+            vec3 dir = layer < MAX_PROBES
+                ? ibl_box_project(p, R, u_probe_pos[i], u_probe_min[i], u_probe_max[i]) : R;
+            light += weight[layer]
+                   * ibl_prefiltered_layer(u_specular, layer, dir, roughness, u_specular_levels);
+        }
+        if (layer >= last) break;
+    }
+    return light;
 }
 
 vec3 probe_irradiance(int i, vec3 N) {
@@ -107,11 +129,7 @@ vec3 image_based_light(Surface s, vec3 V) {
     vec3 R = ibl_dominant_direction(s.N, reflect(-V, s.N), s.roughness);
     float w[MAX_PROBES];
     float sky = probe_weights(s.world, w);
-    vec3 prefiltered = vec3(0.0);
-    for (int i = 0; i < MAX_PROBES; ++i)
-        if (w[i] > 0.0) prefiltered += w[i] * probe_prefiltered(i, s.world, R, s.roughness);
-    if (sky > 0.0)
-        prefiltered += sky * ibl_prefiltered(u_sky_specular, R, s.roughness, u_sky_levels);
+    vec3 prefiltered = prefiltered_light(s.world, R, s.roughness, w, sky);
     vec3 irradiance;
     if (s.has_lightmap) {
         irradiance = s.lightmap;

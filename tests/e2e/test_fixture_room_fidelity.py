@@ -5,11 +5,12 @@ tube shade, an emissive panel, the room's corners. The whole pipeline bakes it (
 profile) and bake/fidelity.py compares the viewer at 160x90 with Cycles (32 samples,
 OpenImageDenoise, Khronos PBR Neutral on both sides) by mean FLIP (LDR).
 
-Measured on Mesa llvmpipe: 0.240 with every effect on; 0.357 with the lightmap switched off
+Measured on Mesa llvmpipe: 0.196 with every effect on; 0.356 with the lightmap switched off
 (the probe's SH9 then carries all diffuse indirect light: the bright patch's bounce and the
-lamp's light off the ceiling land in the wrong places) and 0.396 with the lamp's shadow cube
-switched off (its light then leaks through the shade's wall onto walls and floor). The limit
-0.30 sits between them. What remains is the preview lightmap's noise and 10 cm texels on the
+lamp's light off the ceiling land in the wrong places), 0.338 with the lamp's shadow cube
+switched off (its light then leaks through the shade's wall onto walls and floor) and 0.295
+with the shader ignoring the cube (the lamp still left out beyond the cube's reach). The limit
+0.25 sits between them. What remains is the preview lightmap's noise and 10 cm texels on the
 walls, and the window, where the viewer's FFT ocean stands in for the flat sea plane.
 """
 
@@ -22,7 +23,7 @@ from seacabin.runtime.frame import Settings
 from tests.bake.scenes import build_blend
 
 pytestmark = pytest.mark.slow
-FLIP_LIMIT = 0.30
+FLIP_LIMIT = 0.25
 OPTIONS = Options(size=(160, 90), samples=32)
 
 
@@ -70,7 +71,8 @@ def test_no_sky_light_on_the_probe_box_boundary(room):
     try:
         sh = np.zeros((9, 3), "f4")
         sh[0] = (0.0, 200.0, 0.0)
-        viewer.renderer.pbr.program["u_sky_sh"].write(sh.tobytes())
+        for program in viewer.renderer.pbr.lighting_programs:  # forward and deferred
+            program["u_sky_sh"].write(sh.tobytes())
         frames = viewer.render(next(iter(viewer.scene.cameras)))
     finally:
         viewer.ctx.release()

@@ -4,7 +4,9 @@ by level (glGetTextureSubImage), equals what the KTX2 file holds, bit for bit.
 The files are written in the test from seeded random data (different on every face and level,
 so a level left out, a face in the wrong slot or a level uploaded twice all show), for the
 formats the bake writes; and a baked set with a sky, its display cube, two probes and the LUT
-goes through load_lighting, so the cubes it hands the shaders are the ones checked.
+goes through load_lighting, so the cubes it hands the shaders are the ones checked, the
+cube-map array of the probes and the sky (runtime/cube_array.py) among them; a probe of
+another size than the sky is refused with the file named.
 """
 
 from __future__ import annotations
@@ -18,9 +20,9 @@ import numpy as np
 import pytest
 
 from seacabin.bake.formats.ktx2 import write_ktx2
-from seacabin.runtime.bakeset import BakedSet
+from seacabin.runtime.bakeset import BakedSet, BakedSetError
 from seacabin.runtime.contract import Box, BrdfLutData, IblData, IblProbe, IblSky, encode
-from seacabin.runtime.environment import load_lighting
+from seacabin.runtime.environment import SKY_LAYER, load_lighting
 from seacabin.runtime.gl_raw import gl_function
 from seacabin.runtime.ibl_textures import load_cubemap
 
@@ -99,13 +101,14 @@ def test_every_level_and_face_uploaded(gl_ctx, tmp_path, size, count, channels, 
         tex.release()
 
 
-def test_every_cube_the_environment_loads(gl_ctx, tmp_path):
-    root = tmp_path / "set"
+def _write_set(root, probe_b: tuple[int, int]) -> dict[str, list[np.ndarray]]:
+    """A baked set's ibl and brdf_lut steps: a sky of 32² and 6 levels with a display cube of
+    its own size, probe_a like the sky, probe_b of (size, levels)."""
     cubes = {
         "ibl/sky/specular.ktx2": random_levels(1, 32, 6, 4, np.float16),
         "ibl/sky/display.ktx2": random_levels(2, 16, 5, 4, np.float16),
-        "ibl/probe_a/specular.ktx2": random_levels(3, 16, 5, 4, np.float16),
-        "ibl/probe_b/specular.ktx2": random_levels(4, 8, 4, 4, np.float16),
+        "ibl/probe_a/specular.ktx2": random_levels(3, 32, 6, 4, np.float16),
+        "ibl/probe_b/specular.ktx2": random_levels(4, *probe_b, 4, np.float16),
     }
     lut = np.random.default_rng(5).uniform(0, 1, (1, 16, 16, 2)).astype(np.float16)
     files = {}
@@ -127,7 +130,7 @@ def test_every_cube_the_environment_loads(gl_ctx, tmp_path):
     box = Box((-1.0, 0.0, -1.0), (1.0, 2.0, 1.0))
     probes = tuple(
         IblProbe(**env(name, size, n), name=name, position=(0.0, 1.0, 0.0), box=box)
-        for name, size, n in (("probe_a", 16, 5), ("probe_b", 8, 4))
+        for name, size, n in (("probe_a", 32, 6), ("probe_b", *probe_b))
     )
     sky = IblSky(**env("sky", 32, 6), display="ibl/sky/display.ktx2")
     lut_data = BrdfLutData(BrdfLutData.FILE, 16, "R16G16_SFLOAT", "N.V", "roughness", "A", "B")
@@ -137,6 +140,14 @@ def test_every_cube_the_environment_loads(gl_ctx, tmp_path):
     }
     manifest = {"schema_version": 1, "files": files, "steps": steps}
     (root / "manifest.json").write_text(json.dumps(manifest))
+    cubes["ibl/brdf_lut.ktx2"] = [lut]
+    return cubes
+
+
+def test_every_cube_the_environment_loads(gl_ctx, tmp_path):
+    root = tmp_path / "set"
+    cubes = _write_set(root, probe_b=(32, 6))
+    lut = cubes.pop("ibl/brdf_lut.ktx2")[0]
     lighting = load_lighting(gl_ctx, BakedSet(root))
     uploaded = {
         "ibl/sky/specular.ktx2": lighting.sky.specular,
@@ -146,6 +157,24 @@ def test_every_cube_the_environment_loads(gl_ctx, tmp_path):
     }
     for rel, tex in uploaded.items():
         assert_cube_matches(gl_ctx, tex, cubes[rel], rel)
+    # The PBR pass's array: the probes in their slots, then the sky, every level and face.
+    layers = ("probe_a", "probe_b", "sky")
+    assert lighting.specular.layers == len(layers) and SKY_LAYER == layers.index("sky")
+    for layer, name in enumerate(layers):
+        for m, data in enumerate(cubes[f"ibl/{name}/specular.ktx2"]):
+            for face in range(6):
+                got = read_back(
+                    gl_ctx, lighting.specular, m, 6 * layer + face, data.shape[1], 4, data.dtype
+                )
+                assert np.array_equal(got, data[face]), f"array layer {name}: level {m} {face}"
     assert np.array_equal(np.frombuffer(lighting.lut.read(), np.float16).reshape(16, 16, 2), lut[0])
     for tex in (*uploaded.values(), lighting.lut):
         tex.release()
+    lighting.specular.release()
+
+
+def test_a_probe_unlike_the_sky_is_refused(gl_ctx, tmp_path):
+    root = tmp_path / "set"
+    _write_set(root, probe_b=(16, 5))
+    with pytest.raises(BakedSetError, match="probe_b/specular.ktx2.*16, 4, 'f2', 5"):
+        load_lighting(gl_ctx, BakedSet(root))
