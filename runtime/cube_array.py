@@ -55,7 +55,7 @@ class CubeArray:
         internal = _INTERNAL.get((first.dtype, first.components))
         if internal is None:
             raise ValueError(f"no cube-map array of {first.components} x {first.dtype}")
-        self.ctx, self.layers, self.levels = ctx, len(cubes), levels
+        self.layers = len(cubes)
         gen = gl_function(ctx, "glCreateTextures", (_u, _i, ctypes.POINTER(_u)))
         storage = gl_function(ctx, "glTextureStorage3D", (_u, _i, _u, _i, _i, _i))
         parameter = gl_function(ctx, "glTextureParameteri", (_u, _u, _i))

@@ -55,22 +55,22 @@ float lamp_visibility(int i, vec3 lamp_pos, vec3 world, vec3 Ng) {
     vec3 T = normalize(cross(helper, dir));
     vec3 B = cross(dir, T);
     float R = u_lamp_radius[i];
-    vec4 b = vec4(0.0, vec3(1.0e30));  // bounds that decide nothing
+    vec4 b = vec4(0.0);
     if (u_lamp_bounds_on) {
+        // Exact early-outs, the answers the taps below would give. Lit: every search tap reads
+        // s >= ref, no blocker. Dark: the filter angle shrinks as the blockers' mean distance
+        // grows, and they lie no nearer than b.x, so it is at most `widest`; when every texel
+        // within that reads s <= far < ref, every filter tap is dark, and so is the search's
+        // first tap, which then counts as a blocker (its |o| is within the cone at s <= far).
         vec3 c = cube_face_coord(dir);
         b = texture(u_lamp_bounds, vec3(c.xy, float(layer) + c.z));
+        if (b.x >= ref) return 1.0;
+        float widest = clamp(R * (1.0 / b.x - 1.0 / dr), u_lamp_texel_angle, LAMP_MAX_ANGLE);
+        float far = lamp_farthest(b, widest);
+        float first = length(u_lamp_poisson[0]) * LAMP_MAX_ANGLE * 1.001;
+        float first_cone = R * (1.0 / far - 1.0 / dr) + u_lamp_texel_angle;
+        if (far < ref && first <= widest && first <= first_cone) return 0.0;
     }
-    // Exact early-outs, the answers the taps below would give. Lit: every search tap reads
-    // s >= ref, no blocker. Dark: the filter angle shrinks as the blockers' mean distance grows,
-    // and they lie no nearer than b.x, so it is at most `widest`; when every texel within that
-    // reads s <= far < ref, every filter tap is dark, and so is the search's first tap, which
-    // then counts as a blocker (its |o| is within the cone at s <= far).
-    if (b.x >= ref) return 1.0;
-    float widest = clamp(R * (1.0 / b.x - 1.0 / dr), u_lamp_texel_angle, LAMP_MAX_ANGLE);
-    float far = lamp_farthest(b, widest);
-    float first = length(u_lamp_poisson[0]) * LAMP_MAX_ANGLE * 1.001;
-    float first_cone = R * (1.0 / far - 1.0 / dr) + u_lamp_texel_angle;
-    if (far < ref && first <= widest && first <= first_cone) return 0.0;
     mat2 rot = shadow_rotation();
 
     float blocker_sum = 0.0;
@@ -89,7 +89,8 @@ float lamp_visibility(int i, vec3 lamp_pos, vec3 world, vec3 Ng) {
     if (blockers == float(LAMP_SEARCH_TAPS)) return 0.0;
     float db = blocker_sum / blockers;
     float angle = clamp(R * (dr - db) / (db * dr), u_lamp_texel_angle, LAMP_MAX_ANGLE);
-    if (lamp_farthest(b, angle) < ref) return 0.0;  // the same umbra test, at the found angle
+    // The same umbra test at the angle the search found.
+    if (u_lamp_bounds_on && lamp_farthest(b, angle) < ref) return 0.0;
     float lit = 0.0;
     for (int k = 0; k < LAMP_FILTER_TAPS; ++k) {
         vec2 o = rot * u_lamp_poisson[k] * angle;
