@@ -23,7 +23,7 @@ LAYOUT = (
     "g_geometric_metallic",  # geometric normal, metallic
     "g_face_lamps",  # triangle plane normal (unnormalized), lamp mask
     "g_base_lightmapped",  # base colour, 1 where the lightmap holds the diffuse light
-    "g_lightmap",  # lightmap E / pi
+    "g_lightmap",  # lightmap E / pi, the light class (pbr_lighting.glsl light_class)
 )
 FIRST_UNIT = 21  # above the lamp shadow bounds (runtime/lamp_shadows.py BOUNDS_UNIT)
 

@@ -13,6 +13,7 @@ import re
 from pathlib import Path
 
 import moderngl
+import numpy as np
 
 SHADER_DIR = Path(__file__).parent / "shaders"
 _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$')
@@ -101,3 +102,25 @@ class ProgramCache:
             except moderngl.Error as exc:
                 raise _compile_error([name], exc) from None
         return self._programs[key]
+
+
+def set_uniform(program: moderngl.Program, name: str, value) -> None:
+    """Set the uniform `name` (bytes are written as they are) where the program has it: a
+    program compiled for one case drops the uniforms it never reads."""
+    uniform = program.get(name, None)
+    if uniform is None:
+        return
+    if isinstance(value, bytes):
+        uniform.write(value)
+    else:
+        uniform.value = value
+
+
+def write_uniform_array(program: moderngl.Program, name: str, rows: np.ndarray, dtype: str) -> None:
+    """Write the leading rows of `rows` to the uniform array `name`, as many as the program
+    keeps: a compiler drops the trailing elements a program never reads (a shader compiled for
+    two lamps keeps two of the eight). A program without the uniform is left as it is."""
+    uniform = program.get(name, None)
+    if uniform is None:
+        return
+    uniform.write(np.asarray(rows, dtype)[: uniform.array_length].tobytes())

@@ -20,6 +20,7 @@ import numpy as np
 
 from .bakeset import BakedSet, BakedSetError
 from .contract import ShadowData
+from .glsl import set_uniform, write_uniform_array
 from .shadow_map import poisson_disk, read_depth_exr
 
 log = logging.getLogger(__name__)
@@ -200,13 +201,13 @@ def bind_lamp_shadows(
     if program.get("u_lamp_layer", None) is None:
         return
     shadows.faces.use(UNIT)
-    program["u_lamp_shadows"] = UNIT
+    set_uniform(program, "u_lamp_shadows", UNIT)  # (a program may read only the bounds)
     layer = [first if enabled else -1 for first in shadows.layer]
-    program["u_lamp_layer"].write(np.array(layer, "i4").tobytes())
-    program["u_lamp_radius"].write(np.array(shadows.radius, "f4").tobytes())
-    program["u_lamp_texel_angle"] = shadows.texel_angle
-    program["u_lamp_poisson"].write(poisson_disk()[:FILTER_TAPS].tobytes())
-    program["u_lamp_bounds_on"] = shadows.bounds is not None and fast_paths
+    write_uniform_array(program, "u_lamp_layer", layer, "i4")
+    write_uniform_array(program, "u_lamp_radius", shadows.radius, "f4")
+    set_uniform(program, "u_lamp_texel_angle", shadows.texel_angle)
+    write_uniform_array(program, "u_lamp_poisson", poisson_disk()[:FILTER_TAPS], "f4")
+    set_uniform(program, "u_lamp_bounds_on", shadows.bounds is not None and fast_paths)
     # Some array bound either way: a sampler left on unit 0 (a 2D texture) fails every draw.
     (shadows.bounds or shadows.faces).use(BOUNDS_UNIT)
-    program["u_lamp_bounds"] = BOUNDS_UNIT
+    set_uniform(program, "u_lamp_bounds", BOUNDS_UNIT)

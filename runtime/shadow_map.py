@@ -22,6 +22,7 @@ from .bakeset import BakedSet
 from .contract import ShadowData
 from .frame import SHADOW_MODES, Settings
 from .gl import upload_texture_2d
+from .glsl import set_uniform
 from .image_files import read_exr
 from .mathutil import gl_bytes
 
@@ -154,14 +155,14 @@ def load_shadow_map(ctx: moderngl.Context, bakeset: BakedSet) -> ShadowMap | Non
     return ShadowMap.from_data(ctx, data, depth, path)
 
 
-def _set(program: moderngl.Program, name: str, value) -> None:
-    uniform = program.get(name, None)  # absent when a shader does not include shadow.glsl
-    if uniform is None:
-        return
-    if isinstance(value, bytes):
-        uniform.write(value)
-    else:
-        uniform.value = value
+def sun_shadow_mode(shadow: ShadowMap | None, settings: Settings) -> int:
+    """shadow.glsl's filter for `settings` (0 off, 1 PCF, 2 PCSS); 0 without a map."""
+    mode = MODES.get(settings.shadows)
+    if mode is None:
+        raise ValueError(
+            f"Settings.shadows must be one of {', '.join(MODES)}, not {settings.shadows!r}"
+        )
+    return 0 if shadow is None else mode
 
 
 def bind_sun_shadow(
@@ -170,34 +171,29 @@ def bind_sun_shadow(
     settings: Settings,
     unit: int = SHADOW_TEXTURE_UNIT,
 ) -> None:
-    """Bind the map on `unit` and set every u_shadow_* uniform for one draw."""
-    mode = MODES.get(settings.shadows)
-    if mode is None:
-        raise ValueError(
-            f"Settings.shadows must be one of {', '.join(MODES)}, not {settings.shadows!r}"
-        )
-    if shadow is None:
-        mode = 0
-    _set(program, "u_shadow_mode", mode)
+    """Bind the map on `unit` and set every u_shadow_* uniform for one draw (a program
+    compiled for one filter, SUN_SHADOW_MODE, has no u_shadow_mode)."""
+    mode = sun_shadow_mode(shadow, settings)
+    set_uniform(program, "u_shadow_mode", mode)
     if mode == 0:
         return
     shadow.texture.use(unit)
     taps = int(np.clip(settings.shadow_kernel, 1, MAX_TAPS))
-    _set(program, "u_shadow_map", unit)
-    _set(program, "u_shadow_matrix", gl_bytes(shadow.matrix))
-    _set(program, "u_shadow_plane_matrix", gl_bytes(shadow.plane_matrix))
-    _set(program, "u_shadow_taps", taps)
-    _set(program, "u_shadow_poisson", poisson_disk().tobytes())
-    _set(program, "u_shadow_texel", shadow.texel_size)
-    _set(program, "u_shadow_extent", shadow.extent)
-    _set(program, "u_shadow_depth_range", shadow.depth_range)
-    _set(program, "u_shadow_bias", shadow.bias)
-    _set(program, "u_shadow_pcf_radius", shadow.pcf_radius)
-    _set(program, "u_shadow_tan_half_angle", float(np.tan(0.5 * shadow.sun_angle)))
-    _set(program, "u_shadow_max_radius", MAX_RADIUS_TEXELS)
+    set_uniform(program, "u_shadow_map", unit)
+    set_uniform(program, "u_shadow_matrix", gl_bytes(shadow.matrix))
+    set_uniform(program, "u_shadow_plane_matrix", gl_bytes(shadow.plane_matrix))
+    set_uniform(program, "u_shadow_taps", taps)
+    set_uniform(program, "u_shadow_poisson", poisson_disk().tobytes())
+    set_uniform(program, "u_shadow_texel", shadow.texel_size)
+    set_uniform(program, "u_shadow_extent", shadow.extent)
+    set_uniform(program, "u_shadow_depth_range", shadow.depth_range)
+    set_uniform(program, "u_shadow_bias", shadow.bias)
+    set_uniform(program, "u_shadow_pcf_radius", shadow.pcf_radius)
+    set_uniform(program, "u_shadow_tan_half_angle", float(np.tan(0.5 * shadow.sun_angle)))
+    set_uniform(program, "u_shadow_max_radius", MAX_RADIUS_TEXELS)
     use_bounds = shadow.bounds is not None and settings.fast_paths
-    _set(program, "u_shadow_bounds_on", use_bounds)
+    set_uniform(program, "u_shadow_bounds_on", use_bounds)
     if use_bounds:
         shadow.bounds.use(BOUNDS_UNIT)
-        _set(program, "u_shadow_bounds", BOUNDS_UNIT)
-        _set(program, "u_shadow_bounds_tile", BOUNDS_TILE)
+        set_uniform(program, "u_shadow_bounds", BOUNDS_UNIT)
+        set_uniform(program, "u_shadow_bounds_tile", BOUNDS_TILE)

@@ -69,6 +69,7 @@ SYSTEM_CHECK = "tests/test_system_check.py"
 TOOLS_HOSTILE = "tests/bake/test_hostile_sets_in_tools.py"
 EXECUTORS = "tests/bake/test_executors.py"
 DASK = "tests/bake/test_dask_executor.py"
+LIGHT_CLASSES = "tests/e2e/test_light_classes.py"
 
 
 @dataclass(frozen=True)
@@ -119,8 +120,8 @@ MUTANTS = (
     Mutant(
         "lamp-inverse-square",
         "runtime/shaders/pbr_lighting.glsl",
-        "spot_factor(i, L) / dist2;",
-        "spot_factor(i, L);",
+        "spot_factor(lamp, L) / dist2;",
+        "spot_factor(lamp, L);",
         (SHADING,),
     ),
     Mutant(
@@ -212,8 +213,8 @@ MUTANTS = (
     Mutant(
         "spot-axis-reversed",
         "runtime/shaders/pbr_lighting.glsl",
-        "float cd = dot(u_lamp_dir[i], -L);",
-        "float cd = dot(u_lamp_dir[i], L);",
+        "float cd = dot(lamp.dir, -L);",
+        "float cd = dot(lamp.dir, L);",
         (SHADING,),
     ),
     Mutant(
@@ -380,8 +381,8 @@ MUTANTS = (
     Mutant(
         "lightmap-plus-probe-diffuse",
         "runtime/shaders/pbr_lighting.glsl",
-        "    if (s.has_lightmap) {",
-        "    if (false) {",
+        "    if ((light_terms & LIGHT_SH9) != 0 && !s.has_lightmap) {",
+        "    if (true) {",
         (LIGHTMAP_SHADING,),
     ),
     Mutant(
@@ -409,7 +410,7 @@ MUTANTS = (
     Mutant(
         "lightmap-never-bound",
         "runtime/passes/pbr.py",
-        'p["u_has_lightmap"] = lightmapped and prim.has_lightmap_uvs',
+        'p["u_has_lightmap"] = self._lightmapped(frame, index)',
         'p["u_has_lightmap"] = False',
         (LIGHTMAP_SHADING, f"{FIXTURE_ROOM}::test_viewer_matches_cycles"),
     ),
@@ -507,8 +508,8 @@ MUTANTS = (
     Mutant(
         "debug-sun-never-gated",
         "runtime/passes/pbr.py",
-        'p["u_sun_irradiance"] = tuple(self.sun.irradiance * view.sun)',
-        'p["u_sun_irradiance"] = tuple(self.sun.irradiance)',
+        'set_uniform(p, "u_sun_irradiance", tuple(self.sun.irradiance * view.sun))',
+        'set_uniform(p, "u_sun_irradiance", tuple(self.sun.irradiance))',
         (f"{DEBUG_VIEWS}::test_lights_sum_to_the_frame_sphere_bake",),
     ),
     Mutant(
@@ -664,6 +665,62 @@ MUTANTS = (
         "return angle <= LAMP_UMBRA_ANGLES.x ? b.y : angle <= LAMP_UMBRA_ANGLES.y ? b.z : b.w;",
         "return b.y;",
         (LAMP_EARLY_OUTS,),
+    ),
+    Mutant(
+        "light-class-forgets-lamps",
+        "runtime/shaders/pbr_lighting.glsl",
+        "    if (s.lamp_mask != 0) terms |= LIGHT_LAMPS;",
+        "",
+        (LIGHT_CLASSES,),
+    ),
+    Mutant(
+        "light-class-forgets-sh9",
+        "runtime/shaders/pbr_lighting.glsl",
+        "    if (u_ibl && !s.has_lightmap) terms |= LIGHT_SH9;",
+        "",
+        (LIGHT_CLASSES,),
+    ),
+    Mutant(
+        "light-class-sun-by-shading-normal-only",
+        "runtime/shaders/pbr_lighting.glsl",
+        "dot(s.N, Ls) > 0.0 && dot(s.Ng, Ls) > 0.0;",
+        "dot(s.N, Ls) > 0.0;",
+        (LIGHT_CLASSES,),
+    ),
+    Mutant(
+        "light-classes-without-lamps-drawn",
+        "runtime/passes/pbr.py",
+        "            lamps.add(LIGHT_LAMPS)",
+        "            pass",
+        (LIGHT_CLASSES,),
+    ),
+    Mutant(
+        "light-classes-leave-the-stencil",
+        "runtime/passes/pbr.py",
+        "        raw.Clear(GL_STENCIL_BUFFER_BIT)\n        raw.Disable(GL_STENCIL_TEST)",
+        "        raw.Disable(GL_STENCIL_TEST)",
+        (LIGHT_CLASSES,),
+    ),
+    Mutant(
+        "lamp-bits-ignore-facing",
+        "runtime/shaders/pbr_lighting.glsl",
+        "max(E.r, max(E.g, E.b)) > 0.0 && dot(N, L) > 0.0 ? E : vec3(0.0);",
+        "max(E.r, max(E.g, E.b)) > 0.0 ? E : vec3(0.0);",
+        (LIGHT_CLASSES,),
+    ),
+    Mutant(
+        "lamp-bits-per-draw-only",
+        "runtime/shaders/pbr.glsl",
+        "    s.lamp_mask = lamps_lighting(u_lamp_mask, s.world, s.N);",
+        "    s.lamp_mask = u_lamp_mask;",
+        (LIGHT_CLASSES,),
+    ),
+    Mutant(
+        "lamp-select-always-the-first",
+        "runtime/shaders/pbr_lighting.glsl",
+        "        if (i == k) lamp = lamp_uniforms(k);",
+        "        if (i == k) lamp = lamp_uniforms(0);",
+        (SHADING, f"{FIXTURE_ROOM}::test_viewer_matches_cycles"),
     ),
     Mutant(
         "lamp-umbra-without-first-tap",

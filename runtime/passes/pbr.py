@@ -23,18 +23,30 @@ from ..frame import Frame
 from ..gbuffer import FIRST_UNIT as GBUFFER_UNIT
 from ..gbuffer import LAYOUT as GBUFFER_LAYOUT
 from ..gbuffer import GBuffer
-from ..gl_raw import RawGL
-from ..glsl import ProgramCache
+from ..gl_raw import (
+    GL_ALWAYS,
+    GL_EQUAL,
+    GL_KEEP,
+    GL_REPLACE,
+    GL_STENCIL_BUFFER_BIT,
+    GL_STENCIL_TEST,
+    RawGL,
+)
+from ..glsl import ProgramCache, set_uniform, write_uniform_array
 from ..gltf_model import Light
 from ..lamp_shadows import LampShadows, bind_lamp_shadows
 from ..lightmap import UNIT as LIGHTMAP_UNIT
 from ..mathutil import gl_bytes
 from ..scene import MAX_LAMPS, GpuPrimitive, Sun
-from ..shadow_map import ShadowMap, bind_sun_shadow
+from ..shadow_map import ShadowMap, bind_sun_shadow, sun_shadow_mode
 
 TEXTURE_UNITS = ("base_color_tex", "metal_rough_tex", "normal_tex", "occlusion_tex")
 IBL_UNITS = {"u_brdf_lut": 4, "u_specular": 5}
 EMISSIVE_UNIT = 9  # above the shadow map's unit (runtime/shadow_map.py)
+# Light classes (pbr_lighting.glsl light_class): the terms' bits, and the stencil bit that every
+# classified surface carries (the sky keeps the frame's clear, 0).
+LIGHT_SUN, LIGHT_LAMPS, LIGHT_SH9 = 1, 2, 4
+CLASS_STENCIL = 16  # pbr_deferred.glsl's PBR_CLASSIFY main
 # Probe influence fades over this distance outside its box: more than a wall's thickness and
 # the cabin's 0.14 m between the room and terrace boxes, less than a room.
 PROBE_MARGIN = 0.3
@@ -64,22 +76,40 @@ class PbrPass:
         self.ctx, self.raw, self.gbuffer = ctx, raw, gbuffer
         self.primitives, self.sun, self.lamps = primitives, sun, lamps
         self.lightmap, self.shadow, self.lamp_shadows = lightmap, shadow, lamp_shadows
-        self.program = programs.program("pbr.glsl", "pbr.glsl")  # forward
-        self.gbuffer_program = programs.program("pbr.glsl", "pbr.glsl", {"PBR_GBUFFER": 1})
-        self.deferred_program = programs.program("pbr_deferred.glsl", "pbr_deferred.glsl")
-        # The programs that light (their lighting uniforms set alike) and those that read
-        # materials (set per draw).
-        self.lighting_programs = (self.program, self.deferred_program)
+        self.programs = programs
+        self.lamp_count = {"LAMP_COUNT": len(lamps)}  # the shaders' loops over lamps unroll
+        self.program = programs.program("pbr.glsl", "pbr.glsl", self.lamp_count)  # forward
+        self.gbuffer_program = programs.program(
+            "pbr.glsl", "pbr.glsl", {**self.lamp_count, "PBR_GBUFFER": 1}
+        )
+        self.deferred_program = programs.program(
+            "pbr_deferred.glsl", "pbr_deferred.glsl", self.lamp_count
+        )
+        # Light classes (pbr_deferred.glsl) need a fragment shader that writes the stencil
+        # reference; without the extension, or with light_classes set False, every pixel is
+        # lit by the one deferred program.
+        self.light_classes = "GL_ARB_shader_stencil_export" in ctx.extensions
+        self.classify_program = (
+            programs.program(
+                "pbr_deferred.glsl", "pbr_deferred.glsl", {**self.lamp_count, "PBR_CLASSIFY": 1}
+            )
+            if self.light_classes
+            else None
+        )
+        # Per (light class, sun filter): the program that lights it and its full-screen draw.
+        self.class_programs: dict[tuple[int, int], tuple[moderngl.Program, object]] = {}
         for p in (self.program, self.gbuffer_program):
             for unit, name in enumerate(TEXTURE_UNITS):
                 p[name] = unit
             p["emissive_tex"] = EMISSIVE_UNIT
             p["lightmap_tex"] = LIGHTMAP_UNIT
-        for p in self.lighting_programs:  # even without IBL: samplers must not share units
-            p["u_brdf_lut"] = IBL_UNITS["u_brdf_lut"]
-            set_array_sampler(p, "u_specular", IBL_UNITS["u_specular"])
-        for unit, name in enumerate(GBUFFER_LAYOUT, start=GBUFFER_UNIT):
-            self.deferred_program[name] = unit
+        # The programs that light (their lighting uniforms set alike; class programs join as
+        # they are made) and those that read materials (set per draw).
+        self.lighting_programs = [self.program, self.deferred_program]
+        for p in self.lighting_programs:
+            self._set_units(p)
+        if self.classify_program is not None:
+            self.classify_program["g_lightmap"] = GBUFFER_UNIT + GBUFFER_LAYOUT.index("g_lightmap")
         layout = "3f 3f 4f 2f 2f"
         attrs = ("in_position", "in_normal", "in_tangent", "in_uv", "in_lightmap_uv")
         self.vaos, self.gbuffer_vaos = (
@@ -90,6 +120,11 @@ class PbrPass:
             for program in (self.program, self.gbuffer_program)
         )
         self.fullscreen = ctx.vertex_array(self.deferred_program, [])
+        self.classify_vao = (
+            ctx.vertex_array(self.classify_program, [])
+            if self.classify_program is not None
+            else None
+        )
         # Depth pre-pass: the same vertex stage, no fragment work; the shading pass then runs
         # its (costly) fragment shader only where a surface is the nearest one.
         self.depth_program = programs.program("pbr.glsl", "depth_prepass.glsl")
@@ -118,17 +153,41 @@ class PbrPass:
             for cubes, reach in ((True, lamp_shadows.reach[:n_lamps]), (False, unshadowed))
         }
 
+    def _set_units(self, p: moderngl.Program) -> None:
+        """Texture units of a lighting program's samplers (even without IBL: samplers must
+        not share units)."""
+        set_uniform(p, "u_brdf_lut", IBL_UNITS["u_brdf_lut"])
+        set_array_sampler(p, "u_specular", IBL_UNITS["u_specular"])
+        for unit, name in enumerate(GBUFFER_LAYOUT, start=GBUFFER_UNIT):
+            set_uniform(p, name, unit)
+
+    def _class_program(self, light_class: int, sun_mode: int) -> tuple[moderngl.Program, object]:
+        """The program (and its full-screen draw) compiled for one light class and sun filter,
+        made on first use with the lighting uniforms the others have."""
+        key = (light_class, sun_mode)
+        if key not in self.class_programs:
+            defines = {**self.lamp_count, "LIGHT_CLASS": light_class, "SUN_SHADOW_MODE": sun_mode}
+            p = self.programs.program("pbr_deferred.glsl", "pbr_deferred.glsl", defines)
+            self._set_units(p)
+            self._set_lights_of([p], self.view)
+            if self.lighting is not None:
+                self._set_environment_of(p, self.lighting)
+            self.lighting_programs.append(p)
+            self.class_programs[key] = (p, self.ctx.vertex_array(p, []))
+        return self.class_programs[key]
+
     def _set_environment(self, lighting: Lighting) -> None:
         for p in self.lighting_programs:
             self._set_environment_of(p, lighting)
 
     def _set_environment_of(self, p: moderngl.Program, lighting: Lighting) -> None:
-        p["u_sky_sh"].write(lighting.sky.sh9.astype("f4").tobytes())
-        p["u_specular_levels"] = float(lighting.sky.levels)  # every layer's (environment.py)
-        p["u_specular_layers"] = SKY_LAYER + 1
+        set_uniform(p, "u_sky_sh", lighting.sky.sh9.astype("f4").tobytes())
+        # Every layer's levels (environment.py).
+        set_uniform(p, "u_specular_levels", float(lighting.sky.levels))
+        set_uniform(p, "u_specular_layers", SKY_LAYER + 1)
         probes = lighting.probes[:MAX_PROBES]
-        p["u_probe_count"] = len(probes)
-        p["u_probe_margin"] = PROBE_MARGIN
+        set_uniform(p, "u_probe_count", len(probes))
+        set_uniform(p, "u_probe_margin", PROBE_MARGIN)
         sh = np.zeros((9 * MAX_PROBES, 3), "f4")
         vec = {k: np.zeros((MAX_PROBES, 3), "f4") for k in ("pos", "min", "max")}
         for i, probe in enumerate(probes):
@@ -138,9 +197,9 @@ class PbrPass:
                 probe.box_min,
                 probe.box_max,
             )
-        p["u_probe_sh"].write(sh.tobytes())
+        set_uniform(p, "u_probe_sh", sh.tobytes())
         for key, value in vec.items():
-            p[f"u_probe_{key}"].write(value.tobytes())
+            set_uniform(p, f"u_probe_{key}", value.tobytes())
 
     def _bind_environment(self) -> None:
         lighting = self.lighting
@@ -148,6 +207,10 @@ class PbrPass:
         lighting.specular.use(IBL_UNITS["u_specular"])
 
     def _set_lights(self, view: DebugView) -> None:
+        # The G-buffer pass also tests which lamps light each pixel (lamps_lighting).
+        self._set_lights_of([*self.lighting_programs, self.gbuffer_program], view)
+
+    def _set_lights_of(self, programs: list[moderngl.Program], view: DebugView) -> None:
         """The lights' uniforms; a light the debug view leaves out gets zero intensity."""
         lamps = self.lamps
         pos = np.zeros((MAX_LAMPS, 3))
@@ -161,20 +224,21 @@ class PbrPass:
             if lamp.type == "spot":
                 direction[i] = lamp.direction
                 cone[i] = np.cos(lamp.outer_cone), np.cos(lamp.inner_cone)
-        for p in self.lighting_programs:
-            p["u_lamp_count"] = len(lamps)
-            p["u_lamp_pos"].write(pos.astype("f4").tobytes())
-            p["u_lamp_intensity"].write(intensity.astype("f4").tobytes())
-            p["u_lamp_dir"].write(direction.astype("f4").tobytes())
-            p["u_lamp_cone"].write(cone.astype("f4").tobytes())
-            p["u_sun_dir"] = tuple(self.sun.direction)
-            p["u_sun_irradiance"] = tuple(self.sun.irradiance * view.sun)
+        for p in programs:
+            set_uniform(p, "u_sun_dir", tuple(self.sun.direction))
+            set_uniform(p, "u_sun_irradiance", tuple(self.sun.irradiance * view.sun))
+            write_uniform_array(p, "u_lamp_pos", pos, "f4")
+            write_uniform_array(p, "u_lamp_intensity", intensity, "f4")
+            write_uniform_array(p, "u_lamp_dir", direction, "f4")
+            write_uniform_array(p, "u_lamp_cone", cone, "f4")
 
     def prepare(self, frame: Frame) -> None:
         pass
 
     def release(self) -> None:
-        for vao in [*self.vaos, *self.gbuffer_vaos, *self.depth_vaos, self.fullscreen]:
+        vaos = [*self.vaos, *self.gbuffer_vaos, *self.depth_vaos, self.fullscreen]
+        vaos += [self.classify_vao] if self.classify_vao is not None else []
+        for vao in vaos + [vao for _, vao in self.class_programs.values()]:
             vao.release()
 
     def draw(self, frame: Frame) -> None:
@@ -182,8 +246,10 @@ class PbrPass:
         bounce, no mirror in the mirror."""
         view = self._debug_view(frame.settings.debug_view)
         deferred = frame.settings.fast_paths and not frame.mirrored and view.channel == 0
-        lit = self.deferred_program if deferred else self.program
-        self._bind_lighting(lit, frame, view)
+        if deferred:  # the G-buffer pass classifies each pixel's light (pbr_deferred.glsl)
+            self.gbuffer_program["u_ibl"] = self._ibl_on(frame, view)
+        else:
+            self._bind_lighting(self.program, frame, view)
         lightmap = self.lightmap if frame.settings.lightmap else None
         if lightmap is not None:
             lightmap.use(LIGHTMAP_UNIT)
@@ -199,7 +265,7 @@ class PbrPass:
             self.ctx.disable(moderngl.BLEND)
             self._draw_primitives(self.gbuffer_program, self.gbuffer_vaos, frame, view, drawn)
             gbuffer.target_fbo.use()
-            self._light_gbuffer(gbuffer)
+            self._light_gbuffer(gbuffer, frame, view, drawn)
         else:
             self._draw_primitives(self.program, self.vaos, frame, view, drawn)
         self.ctx.depth_func = "<"
@@ -208,15 +274,18 @@ class PbrPass:
 
     def _bind_lighting(self, p: moderngl.Program, frame: Frame, view: DebugView) -> None:
         """The per-frame uniforms and textures of the lighting (pbr_lighting.glsl)."""
-        p["u_camera_pos"] = tuple(frame.camera.position)
-        p["u_ambient"] = (frame.settings.ambient * view.indirect,) * 3
+        set_uniform(p, "u_camera_pos", tuple(frame.camera.position))
+        set_uniform(p, "u_ambient", (frame.settings.ambient * view.indirect,) * 3)
         bind_sun_shadow(p, self.shadow, frame.settings)
         bind_lamp_shadows(
             p, self.lamp_shadows, frame.settings.lamp_shadows, frame.settings.fast_paths
         )
-        p["u_ibl"] = bool(frame.settings.ibl and self.lighting is not None and view.indirect)
+        set_uniform(p, "u_ibl", self._ibl_on(frame, view))
         if self.lighting is not None:
             self._bind_environment()
+
+    def _ibl_on(self, frame: Frame, view: DebugView) -> bool:
+        return bool(frame.settings.ibl and self.lighting is not None and view.indirect)
 
     def _draw_primitives(
         self, p: moderngl.Program, vaos: list, frame: Frame, view: DebugView, drawn: list[int]
@@ -226,7 +295,6 @@ class PbrPass:
         p["u_clip_plane"] = tuple(frame.clip_plane)
         if p is self.program:
             p["u_debug_channel"] = view.channel
-        lightmapped = frame.settings.lightmap and self.lightmap is not None
         masks = self.lamp_masks[bool(frame.settings.lamp_shadows)]
         for index in drawn:
             prim, vao = self.primitives[index], vaos[index]
@@ -239,7 +307,7 @@ class PbrPass:
             p["u_normal_scale"] = m.normal_texture.scale if m.normal_texture else 1.0
             p["u_occlusion_strength"] = m.occlusion_texture.scale if m.occlusion_texture else 0.0
             p["u_has_tangents"] = m.normal_texture is not None
-            p["u_has_lightmap"] = lightmapped and prim.has_lightmap_uvs
+            p["u_has_lightmap"] = self._lightmapped(frame, index)
             for unit, name in enumerate(TEXTURE_UNITS):
                 prim.textures[name].use(unit)
             prim.textures["emissive_tex"].use(EMISSIVE_UNIT)
@@ -249,19 +317,67 @@ class PbrPass:
                 self.ctx.enable(moderngl.CULL_FACE)
             vao.render(moderngl.TRIANGLES)
 
-    def _light_gbuffer(self, gbuffer: GBuffer) -> None:
-        """Light every pixel a surface covers, added to the emission the G-buffer pass left."""
+    def _light_gbuffer(
+        self, gbuffer: GBuffer, frame: Frame, view: DebugView, drawn: list[int]
+    ) -> None:
+        """Light every pixel a surface covers, added to the emission the G-buffer pass left:
+        by light class where the driver can classify, else with the one deferred program."""
         gbuffer.use_textures()
         ctx = self.ctx
         ctx.disable(moderngl.CULL_FACE)
         ctx.depth_func = ">"  # the triangle lies on the far plane: drawn where a surface is
         gbuffer.target_fbo.depth_mask = False
-        ctx.enable(moderngl.BLEND)
         ctx.blend_func = moderngl.ONE, moderngl.ONE
-        self.fullscreen.render(moderngl.TRIANGLES, vertices=3)
+        if self.light_classes:
+            self._light_by_class(frame, view, drawn)
+        else:
+            self._bind_lighting(self.deferred_program, frame, view)
+            ctx.enable(moderngl.BLEND)
+            self.fullscreen.render(moderngl.TRIANGLES, vertices=3)
         ctx.blend_func = moderngl.DEFAULT_BLENDING
         ctx.disable(moderngl.BLEND)
         gbuffer.target_fbo.depth_mask = True
+
+    def _light_by_class(self, frame: Frame, view: DebugView, drawn: list[int]) -> None:
+        """Each pixel's light class (the G-buffer pass wrote it) into the stencil buffer, then
+        one full-screen draw a class that can occur, stencil EQUAL to it, with the program
+        compiled for it (pbr_deferred.glsl). The stencil is cleared again after: the mirror
+        pass expects the frame's clear."""
+        raw, ctx = self.raw, self.ctx
+        raw.Enable(GL_STENCIL_TEST)
+        raw.StencilMask(0xFF)
+        raw.StencilFunc(GL_ALWAYS, 0, 0xFF)
+        raw.StencilOp(GL_KEEP, GL_KEEP, GL_REPLACE)
+        raw.ColorMask(0, 0, 0, 0)
+        self.classify_vao.render(moderngl.TRIANGLES, vertices=3)
+        raw.ColorMask(1, 1, 1, 1)
+        raw.StencilOp(GL_KEEP, GL_KEEP, GL_KEEP)
+        ctx.enable(moderngl.BLEND)
+        sun_mode = sun_shadow_mode(self.shadow, frame.settings)
+        for light_class in self._light_classes(frame, view, drawn):
+            program, vao = self._class_program(light_class, sun_mode)
+            self._bind_lighting(program, frame, view)
+            raw.StencilFunc(GL_EQUAL, CLASS_STENCIL | light_class, 0xFF)
+            vao.render(moderngl.TRIANGLES, vertices=3)
+        raw.Clear(GL_STENCIL_BUFFER_BIT)
+        raw.Disable(GL_STENCIL_TEST)
+
+    def _light_classes(self, frame: Frame, view: DebugView, drawn: list[int]) -> list[int]:
+        """The light classes the drawn primitives can give a pixel (light_class's outcomes):
+        with and without the sun, lamps where a draw's mask names one, SH9 diffuse where a draw
+        has no lightmap."""
+        masks = self.lamp_masks[bool(frame.settings.lamp_shadows)]
+        lamps = {0}
+        if any(masks[index] for index in drawn):
+            lamps.add(LIGHT_LAMPS)
+        ibl = self._ibl_on(frame, view)
+        sh9 = {LIGHT_SH9 if ibl and not self._lightmapped(frame, index) else 0 for index in drawn}
+        return sorted(sun | lamp | sh for sun in (0, LIGHT_SUN) for lamp in lamps for sh in sh9)
+
+    def _lightmapped(self, frame: Frame, index: int) -> bool:
+        """Whether primitive `index` takes its diffuse indirect light from the lightmap."""
+        lightmapped = frame.settings.lightmap and self.lightmap is not None
+        return lightmapped and self.primitives[index].has_lightmap_uvs
 
     def _debug_view(self, name: str) -> DebugView:
         if name != self.view.name:

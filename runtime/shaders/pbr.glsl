@@ -89,7 +89,7 @@ Surface fragment_surface() {
     if (!gl_FrontFacing) s.Ng = -s.Ng;
     s.has_lightmap = u_has_lightmap;  // uniform per draw
     s.lightmap = u_has_lightmap ? texture(lightmap_tex, v_lightmap_uv).rgb : vec3(0.0);
-    s.lamp_mask = u_lamp_mask;
+    s.lamp_mask = lamps_lighting(u_lamp_mask, s.world, s.N);  // the draw's lamps that light it
     return s;
 }
 
@@ -117,7 +117,7 @@ void main() {
     out_geometric_metallic = vec4(s.Ng, s.metallic);
     out_face_lamps = vec4(s.face, float(s.lamp_mask));
     out_base_lightmapped = vec4(s.base, s.has_lightmap ? 1.0 : 0.0);
-    out_lightmap = vec4(s.lightmap, 0.0);
+    out_lightmap = vec4(s.lightmap, float(light_class(s)));  // pbr_deferred.glsl classes
 }
 #else
 layout(location = 0) out vec4 out_color;

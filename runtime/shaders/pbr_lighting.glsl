@@ -11,6 +11,18 @@
 #include "ibl.glsl"
 #ifdef FRAGMENT_SHADER
 
+// Light classes (pbr_deferred.glsl): which terms a pixel's light needs, and so which a program
+// compiled for one class evaluates; runtime/passes/pbr.py has the same bits. A program without
+// LIGHT_CLASS evaluates every term, each where a pixel needs it.
+const int LIGHT_SUN = 1;     // the surface faces the sun (its shading and geometric normals)
+const int LIGHT_LAMPS = 2;   // some lamp lights the pixel (Surface.lamp_mask != 0)
+const int LIGHT_SH9 = 4;     // no lightmap: diffuse from the probes' and the sky's SH9
+#ifdef LIGHT_CLASS
+const int light_terms = LIGHT_CLASS;
+#else
+const int light_terms = LIGHT_SUN | LIGHT_LAMPS | LIGHT_SH9;
+#endif
+
 // What the lighting needs of a surface point; pbr.glsl fills it from a primitive's material.
 struct Surface {
     vec3 world;        // position, metres
@@ -23,7 +35,7 @@ struct Surface {
     float ao;
     bool has_lightmap;
     vec3 lightmap;     // E / pi of the indirect diffuse light, where has_lightmap
-    int lamp_mask;     // bit i: lamp i can reach the primitive's box (runtime/culling.py)
+    int lamp_mask;     // bit i: lamp i lights this point (lamps_lighting)
 };
 
 uniform vec3 u_camera_pos;
@@ -31,7 +43,12 @@ uniform vec3 u_sun_dir;          // toward the sun
 uniform vec3 u_sun_irradiance;   // W/m^2 on a plane facing the sun
 
 const int MAX_LAMPS = 8;
-uniform int u_lamp_count;
+// The scene's lamp count, a compile-time constant (runtime/passes/pbr.py compiles the programs
+// for the loaded scene): loops over the lamps unroll and index the arrays by constants, which
+// a software rasterizer would otherwise gather lane by lane.
+#ifndef LAMP_COUNT
+#error "LAMP_COUNT must be defined: the number of lamps the program is compiled for"
+#endif
 uniform vec3 u_lamp_pos[MAX_LAMPS];
 uniform vec3 u_lamp_intensity[MAX_LAMPS];  // W/sr, colour included
 uniform vec3 u_lamp_dir[MAX_LAMPS];        // direction a spot points; zero for point lamps
@@ -56,14 +73,63 @@ uniform vec3 u_probe_min[MAX_PROBES];
 uniform vec3 u_probe_max[MAX_PROBES];
 uniform float u_probe_margin;        // metres over which a probe's influence fades outside its box
 
+// One lamp's uniforms (its shadow cube's too, lamp_shadow.glsl).
+struct Lamp {
+    vec3 pos;
+    vec3 intensity;
+    vec3 dir;
+    vec2 cone;
+    int layer;
+    float radius;
+};
+
+// Lamp i for a constant i: plain uniform loads.
+Lamp lamp_uniforms(int i) {
+    return Lamp(u_lamp_pos[i], u_lamp_intensity[i], u_lamp_dir[i], u_lamp_cone[i],
+                u_lamp_layer[i], u_lamp_radius[i]);
+}
+
+// Lamp i for an i that differs from pixel to pixel: a select over the constant indices (the
+// loop unrolls), which costs a software rasterizer less than indexing each array by i.
+Lamp lamp_at(int i) {
+    Lamp lamp = lamp_uniforms(0);
+    for (int k = 1; k < LAMP_COUNT; ++k) {
+        if (i == k) lamp = lamp_uniforms(k);
+    }
+    return lamp;
+}
+
 // KHR_lights_punctual spot falloff, the extension's reference code: a linear ramp in the cosine
 // from the outer to the inner cone, squared (steep near the inner cone, levelling off outside).
-float spot_factor(int i, vec3 L) {
-    if (dot(u_lamp_dir[i], u_lamp_dir[i]) == 0.0) return 1.0;
-    float cd = dot(u_lamp_dir[i], -L);
-    float ramp = (cd - u_lamp_cone[i].x) / max(0.001, u_lamp_cone[i].y - u_lamp_cone[i].x);
+float spot_factor(Lamp lamp, vec3 L) {
+    if (dot(lamp.dir, lamp.dir) == 0.0) return 1.0;
+    float cd = dot(lamp.dir, -L);
+    float ramp = (cd - lamp.cone.x) / max(0.001, lamp.cone.y - lamp.cone.x);
     ramp = clamp(ramp, 0.0, 1.0);
     return ramp * ramp;
+}
+
+// Irradiance (W/m^2 on a plane facing the lamp) a lamp sends to a point with shading normal N,
+// before its shadow, and the direction L toward it: zero where N faces away from the lamp or
+// the point lies outside a spot's cone, where the lamp adds nothing.
+vec3 lamp_irradiance(Lamp lamp, vec3 world, vec3 N, out vec3 L) {
+    vec3 d = lamp.pos - world;
+    float dist2 = max(dot(d, d), 1e-4);
+    L = d * inversesqrt(dist2);
+    vec3 E = lamp.intensity * spot_factor(lamp, L) / dist2;  // inverse-square law
+    return max(E.r, max(E.g, E.b)) > 0.0 && dot(N, L) > 0.0 ? E : vec3(0.0);
+}
+
+// The bits of `mask` (the lamps that can reach the draw's box) whose lamp lights this point at
+// all: the lamps surface_radiance loops over.
+int lamps_lighting(int mask, vec3 world, vec3 N) {
+    int bits = 0;
+    for (int i = 0; i < LAMP_COUNT; ++i) {
+        vec3 L;
+        if ((mask & (1 << i)) != 0 && lamp_irradiance(lamp_uniforms(i), world, N, L) != vec3(0.0))
+            bits |= 1 << i;
+    }
+    return bits;
 }
 
 // Influence of probe i at p: 1 inside its box, falling smoothly to 0 at u_probe_margin metres
@@ -130,10 +196,8 @@ vec3 image_based_light(Surface s, vec3 V) {
     float w[MAX_PROBES];
     float sky = probe_weights(s.world, w);
     vec3 prefiltered = prefiltered_light(s.world, R, s.roughness, w, sky);
-    vec3 irradiance;
-    if (s.has_lightmap) {
-        irradiance = s.lightmap;
-    } else {
+    vec3 irradiance = s.lightmap;
+    if ((light_terms & LIGHT_SH9) != 0 && !s.has_lightmap) {
         irradiance = vec3(0.0);
         for (int i = 0; i < MAX_PROBES; ++i)
             if (w[i] > 0.0) irradiance += w[i] * probe_irradiance(i, s.N);
@@ -147,21 +211,40 @@ vec3 image_based_light(Surface s, vec3 V) {
     return ibl_shade(surface, prefiltered, irradiance);
 }
 
+// The class of a surface point: the terms surface_radiance needs there (a program compiled for
+// it leaves the others out and gives the same light). Cheap tests only, since the G-buffer
+// pass runs them at every fragment it writes; each term's own early-outs do the rest.
+int light_class(Surface s) {
+    int terms = 0;
+    vec3 Ls = normalize(u_sun_dir);
+    // Else sun_shadow (NdotL of Ng) or brdf_direct (of N) gives 0.
+    bool sun = u_sun_irradiance != vec3(0.0) && dot(s.N, Ls) > 0.0 && dot(s.Ng, Ls) > 0.0;
+    if (sun) terms |= LIGHT_SUN;
+    if (s.lamp_mask != 0) terms |= LIGHT_LAMPS;
+    if (u_ibl && !s.has_lightmap) terms |= LIGHT_SH9;
+    return terms;
+}
+
 // Reflected radiance of the sun, the lamps and the environment (emission is the caller's).
 vec3 surface_radiance(Surface s) {
     vec3 V = normalize(u_camera_pos - s.world);
-    vec3 Ls = normalize(u_sun_dir);
-    float sun_visibility = sun_shadow(s.world, s.Ng, s.face, dot(s.Ng, Ls));  // the sun term only
-    vec3 color = sun_visibility * brdf_direct(s.N, V, Ls, s.base, s.metallic, s.roughness,
+    vec3 color = vec3(0.0);
+    if ((light_terms & LIGHT_SUN) != 0) {
+        vec3 Ls = normalize(u_sun_dir);
+        float sun_visibility = sun_shadow(s.world, s.Ng, s.face, dot(s.Ng, Ls));  // the sun only
+        color += sun_visibility * brdf_direct(s.N, V, Ls, s.base, s.metallic, s.roughness,
                                               u_sun_irradiance);
-    for (int i = 0; i < u_lamp_count; ++i) {
-        if ((s.lamp_mask & (1 << i)) == 0) continue;  // uniform per draw when forward
-        vec3 d = u_lamp_pos[i] - s.world;
-        float dist2 = max(dot(d, d), 1e-4);
-        vec3 L = d * inversesqrt(dist2);
-        vec3 E = u_lamp_intensity[i] * spot_factor(i, L) / dist2;  // inverse-square law
-        if (max(E.r, max(E.g, E.b)) <= 0.0 || dot(s.N, L) <= 0.0) continue;
-        E *= lamp_visibility(i, u_lamp_pos[i], s.world, s.Ng);  // diffuse and specular alike
+    }
+    // Only the lamps this pixel's bits name (lamps_lighting): a loop that ends when no pixel
+    // of the vector has a lamp left, where a loop over every lamp ran each lamp everywhere.
+    int lamps = (light_terms & LIGHT_LAMPS) != 0 ? s.lamp_mask : 0;
+    while (lamps != 0) {
+        Lamp lamp = lamp_at(findLSB(lamps));
+        lamps &= lamps - 1;
+        vec3 L;
+        vec3 E = lamp_irradiance(lamp, s.world, s.N, L);
+        // Its shadow, diffuse and specular alike.
+        E *= lamp_shadow_visibility(lamp.layer, lamp.radius, lamp.pos, s.world, s.Ng);
         color += brdf_direct(s.N, V, L, s.base, s.metallic, s.roughness, E);
     }
     if (u_ibl) {
