@@ -298,7 +298,8 @@ class PbrPass:
         masks = self.lamp_masks[bool(frame.settings.lamp_shadows)]
         for index in drawn:
             prim, vao = self.primitives[index], vaos[index]
-            p["u_lamp_mask"] = masks[index] if frame.settings.fast_paths else self.all_lamps
+            lamps = masks[index] if frame.settings.fast_paths else self.all_lamps
+            set_uniform(p, "u_lamp_mask", lamps)  # absent where the scene has no lamps
             m = prim.material
             p["u_base_color"] = tuple(m.base_color)
             p["u_metallic"] = m.metallic
