@@ -17,7 +17,7 @@ import numpy as np
 
 from ..frame import Frame, Settings
 from ..gl import is_software_rasterizer
-from ..glsl import ProgramCache
+from ..glsl import ProgramCache, set_uniform
 from ..mathutil import gl_bytes
 from ..ocean import BakedOcean, OceanSpectrum
 from ..ocean.backend_choice import BackendChoice, choose_backend, time_updates
@@ -180,24 +180,24 @@ class OceanPass:
         p, look, spec = self.program, self.look, self.spectrum
         c = spec.cascades
         pad = [1.0] * (MAX_CASCADES - c)
-        self._set(p, "u_cascades", c)
-        self._set(p, "u_patch", list(spec.patch_sizes) + pad)
-        self._set(p, "u_texel", texels + pad)
-        self._set(p, "u_level", self.level)
-        self._set(p, "u_unit", self.layout.unit)
-        self._set(p, "u_quads", self.layout.quads)
-        self._set(p, "u_f0", ((look.ior - 1.0) / (look.ior + 1.0)) ** 2)
-        self._set(p, "u_scatter", look.scatter)
-        self._set(p, "u_sss", look.sss)
-        self._set(p, "u_foam_albedo", look.foam_albedo)
-        self._set(p, "u_foam_width", look.foam_width)
+        set_uniform(p, "u_cascades", c)
+        set_uniform(p, "u_patch", list(spec.patch_sizes) + pad)
+        set_uniform(p, "u_texel", texels + pad)
+        set_uniform(p, "u_level", self.level)
+        set_uniform(p, "u_unit", self.layout.unit)
+        set_uniform(p, "u_quads", self.layout.quads)
+        set_uniform(p, "u_f0", ((look.ior - 1.0) / (look.ior + 1.0)) ** 2)
+        set_uniform(p, "u_scatter", look.scatter)
+        set_uniform(p, "u_sss", look.sss)
+        set_uniform(p, "u_foam_albedo", look.foam_albedo)
+        set_uniform(p, "u_foam_width", look.foam_width)
         self._set_spectrum_uniforms()
-        self._set(p, "u_sky_color", look.sky_color)
-        self._set(p, "u_horizon_color", look.horizon_color)
-        self._set(p, "u_wire_color", look.wire_color)
-        self._set(p, "u_extinction", look.extinction)
+        set_uniform(p, "u_sky_color", look.sky_color)
+        set_uniform(p, "u_horizon_color", look.horizon_color)
+        set_uniform(p, "u_wire_color", look.wire_color)
+        set_uniform(p, "u_extinction", look.extinction)
         for name, unit in UNITS.items():
-            self._set(p, {"sky": "u_sky", "depth": "u_scene_depth"}.get(name, f"u_{name}"), unit)
+            set_uniform(p, {"sky": "u_sky", "depth": "u_scene_depth"}.get(name, f"u_{name}"), unit)
 
     def _set_spectrum_uniforms(self) -> None:
         """The surface numbers that follow h0 and lambda. With h0 x a: heights x a, slope
@@ -208,17 +208,17 @@ class OceanPass:
         if self._baked_lost is None:  # quadratic in h0: computed once, scaled (slider drags)
             self._baked_lost = np.zeros((MAX_CASCADES, MIP_TABLE))
             self._baked_lost[: spec.cascades] = lost_slope_variance(self.baked)
-        self._set(p, "u_lost_slope_var", (amp2 * self._baked_lost).ravel().tolist())
+        set_uniform(p, "u_lost_slope_var", (amp2 * self._baked_lost).ravel().tolist())
         base = self.data.unresolved_slope_variance
-        self._set(p, "u_base_slope_var", amp2 * base)
+        set_uniform(p, "u_base_slope_var", amp2 * base)
         rms = [c.rms_height for c in self.data.cascades]
         baked_rms = float(np.sqrt(np.sum(np.square(rms)))) or 0.1
-        self._set(p, "u_height_rms", np.sqrt(amp2) * baked_rms)  # the shader guards 0
+        set_uniform(p, "u_height_rms", np.sqrt(amp2) * baked_rms)  # the shader guards 0
         foam_j = look.foam_jacobian
         if foam_j is None:
             foam_j = foam_threshold(spec, self.data.wind_speed, look.foam_width)
-        self._set(p, "u_foam_jacobian", foam_j)
-        self._set(p, "u_lambda2", spec.choppiness**2)
+        set_uniform(p, "u_foam_jacobian", foam_j)
+        set_uniform(p, "u_lambda2", spec.choppiness**2)
 
     def apply(self, settings: Settings) -> None:
         """Take this frame's ocean controls (Settings.ocean_amplitude, .ocean_choppiness).
@@ -233,11 +233,6 @@ class OceanPass:
         self.controls = controls
         self.sim.set_spectrum(self.spectrum)
         self._set_spectrum_uniforms()
-
-    @staticmethod
-    def _set(program: moderngl.Program, name: str, value) -> None:
-        if name in program:  # the compiler drops uniforms a build does not use
-            program[name].value = value
 
     def set_scene_depth(self, depth: moderngl.Texture | None) -> None:
         """Optional: a copy of the opaque scene's depth (same size as the frame) makes water
@@ -264,19 +259,19 @@ class OceanPass:
         position = np.asarray(cam.position, np.float64)
         self.tiles.follow(position[[0, 2]])
         p["u_view_proj"].write(gl_bytes(cam.view_proj))
-        self._set(p, "u_camera", tuple(float(x) for x in position))
-        self._set(p, "u_clip_plane", tuple(float(x) for x in frame.clip_plane))
+        set_uniform(p, "u_camera", tuple(float(x) for x in position))
+        set_uniform(p, "u_clip_plane", tuple(float(x) for x in frame.clip_plane))
         sun = self.sun
-        self._set(p, "u_sun_dir", tuple(float(x) for x in sun.direction))
-        self._set(p, "u_sun_irradiance", tuple(float(x) for x in sun.irradiance))
-        self._set(p, "u_has_sky", self.sky is not None)
-        self._set(p, "u_fog", bool(settings.fog))
-        self._set(p, "u_fog_density", self.look.fog_density)
+        set_uniform(p, "u_sun_dir", tuple(float(x) for x in sun.direction))
+        set_uniform(p, "u_sun_irradiance", tuple(float(x) for x in sun.irradiance))
+        set_uniform(p, "u_has_sky", self.sky is not None)
+        set_uniform(p, "u_fog", bool(settings.fog))
+        set_uniform(p, "u_fog_density", self.look.fog_density)
         # Fully fogged before the grid ends and before the far plane cuts the sea off.
-        self._set(p, "u_fog_edge", min(self.layout.guaranteed_radius, 0.9 * float(cam.far)))
-        self._set(p, "u_wireframe", bool(settings.ocean_wireframe))
-        self._set(p, "u_has_depth", self.scene_depth is not None)
-        self._set(p, "u_near_far", (float(cam.near), float(cam.far)))
+        set_uniform(p, "u_fog_edge", min(self.layout.guaranteed_radius, 0.9 * float(cam.far)))
+        set_uniform(p, "u_wireframe", bool(settings.ocean_wireframe))
+        set_uniform(p, "u_has_depth", self.scene_depth is not None)
+        set_uniform(p, "u_near_far", (float(cam.near), float(cam.far)))
         self.sim.displacement.use(UNITS["displacement"])
         self.sim.slope.use(UNITS["slope"])
         (self.sky or self._dummy_cube).use(UNITS["sky"])

@@ -46,7 +46,7 @@ EMISSIVE_UNIT = 9  # above the shadow map's unit (runtime/shadow_map.py)
 # Light classes (pbr_lighting.glsl light_class): the terms' bits, and the stencil bit that every
 # classified surface carries (the sky keeps the frame's clear, 0).
 LIGHT_SUN, LIGHT_LAMPS, LIGHT_SH9 = 1, 2, 4
-CLASS_STENCIL = 16  # pbr_deferred.glsl's PBR_CLASSIFY main
+CLASS_STENCIL = 16  # defined for pbr_deferred.glsl's PBR_CLASSIFY main
 # Probe influence fades over this distance outside its box: more than a wall's thickness and
 # the cabin's 0.14 m between the room and terrace boxes, less than a room.
 PROBE_MARGIN = 0.3
@@ -91,7 +91,9 @@ class PbrPass:
         self.light_classes = "GL_ARB_shader_stencil_export" in ctx.extensions
         self.classify_program = (
             programs.program(
-                "pbr_deferred.glsl", "pbr_deferred.glsl", {**self.lamp_count, "PBR_CLASSIFY": 1}
+                "pbr_deferred.glsl",
+                "pbr_deferred.glsl",
+                {**self.lamp_count, "PBR_CLASSIFY": 1, "CLASS_STENCIL": CLASS_STENCIL},
             )
             if self.light_classes
             else None

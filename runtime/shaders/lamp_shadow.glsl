@@ -42,23 +42,9 @@ float lamp_farthest(vec4 b, float angle) {
     return angle <= LAMP_UMBRA_ANGLES.x ? b.y : angle <= LAMP_UMBRA_ANGLES.y ? b.z : b.w;
 }
 
-// A receiver of a lamp's shadow: the direction and distance from the lamp (normal offset), the
-// depth it compares against, the tangent frame of the tap disk and its cell's bounds.
-struct LampReceiver {
-    vec3 dir;
-    float dr;
-    float ref;
-    vec3 T;
-    vec3 B;
-    vec4 b;
-};
-
-// How much of a lamp of radius R at lamp_pos, its cube from `layer` (-1: none), reaches
-// `world` (geometric normal Ng facing the viewer), where that is known without a tap: 1 or 0
-// (the taps would give the same), or -1 where lamp_shadow_filtered of `r` must decide.
-float lamp_shadow_decided(int layer, float R, vec3 lamp_pos, vec3 world, vec3 Ng,
-                          out LampReceiver r) {
-    r = LampReceiver(vec3(0.0), 0.0, 0.0, vec3(0.0), vec3(0.0), vec4(0.0));
+// 0..1: how much of a lamp of radius R at lamp_pos, its cube from `layer` (-1: none), reaches
+// `world` (geometric normal Ng facing the viewer).
+float lamp_shadow_visibility(int layer, float R, vec3 lamp_pos, vec3 world, vec3 Ng) {
     if (layer < 0) return 1.0;
     float texel = distance(world, lamp_pos) * u_lamp_texel_angle;  // metres per texel here
     vec3 dir = world + Ng * (1.5 * texel) - lamp_pos;  // normal offset against acne
@@ -70,16 +56,13 @@ float lamp_shadow_decided(int layer, float R, vec3 lamp_pos, vec3 world, vec3 Ng
     vec3 B = cross(dir, T);
     vec4 b = vec4(0.0);
     if (u_lamp_bounds_on) {
-        vec3 c = cube_face_coord(dir);
-        b = texture(u_lamp_bounds, vec3(c.xy, float(layer) + c.z));
-    }
-    r = LampReceiver(dir, dr, ref, T, B, b);
-    if (u_lamp_bounds_on) {
-        // Exact early-outs, the answers the taps would give. Lit: every search tap reads
+        // Exact early-outs, the answers the taps below would give. Lit: every search tap reads
         // s >= ref, no blocker. Dark: the filter angle shrinks as the blockers' mean distance
         // grows, and they lie no nearer than b.x, so it is at most `widest`; when every texel
         // within that reads s <= far < ref, every filter tap is dark, and so is the search's
         // first tap, which then counts as a blocker (its |o| is within the cone at s <= far).
+        vec3 c = cube_face_coord(dir);
+        b = texture(u_lamp_bounds, vec3(c.xy, float(layer) + c.z));
         if (b.x >= ref) return 1.0;
         float widest = clamp(R * (1.0 / b.x - 1.0 / dr), u_lamp_texel_angle, LAMP_MAX_ANGLE);
         float far = lamp_farthest(b, widest);
@@ -87,18 +70,14 @@ float lamp_shadow_decided(int layer, float R, vec3 lamp_pos, vec3 world, vec3 Ng
         float first_cone = R * (1.0 / far - 1.0 / dr) + u_lamp_texel_angle;
         if (far < ref && first <= widest && first <= first_cone) return 0.0;
     }
-    return -1.0;
-}
-
-// The search and filter taps for a receiver lamp_shadow_decided left undecided: 0..1.
-float lamp_shadow_filtered(int layer, float R, LampReceiver r) {
     mat2 rot = shadow_rotation();
+
     float blocker_sum = 0.0;
     float blockers = 0.0;
     for (int k = 0; k < LAMP_SEARCH_TAPS; ++k) {
         vec2 o = rot * u_lamp_poisson[k] * LAMP_MAX_ANGLE;
-        float s = lamp_distance(layer, r.dir + r.T * o.x + r.B * o.y);
-        if (s < r.ref && length(o) <= R * (r.dr - s) / (s * r.dr) + u_lamp_texel_angle) {
+        float s = lamp_distance(layer, dir + T * o.x + B * o.y);
+        if (s < ref && length(o) <= R * (dr - s) / (s * dr) + u_lamp_texel_angle) {
             blocker_sum += s;
             blockers += 1.0;
         }
@@ -108,23 +87,15 @@ float lamp_shadow_filtered(int layer, float R, LampReceiver r) {
     // filter taps are skipped there, as PCSS implementations commonly do.
     if (blockers == float(LAMP_SEARCH_TAPS)) return 0.0;
     float db = blocker_sum / blockers;
-    float angle = clamp(R * (r.dr - db) / (db * r.dr), u_lamp_texel_angle, LAMP_MAX_ANGLE);
+    float angle = clamp(R * (dr - db) / (db * dr), u_lamp_texel_angle, LAMP_MAX_ANGLE);
     // The same umbra test at the angle the search found.
-    if (u_lamp_bounds_on && lamp_farthest(r.b, angle) < r.ref) return 0.0;
+    if (u_lamp_bounds_on && lamp_farthest(b, angle) < ref) return 0.0;
     float lit = 0.0;
     for (int k = 0; k < LAMP_FILTER_TAPS; ++k) {
         vec2 o = rot * u_lamp_poisson[k] * angle;
-        lit += step(r.ref, lamp_distance(layer, r.dir + r.T * o.x + r.B * o.y));
+        lit += step(ref, lamp_distance(layer, dir + T * o.x + B * o.y));
     }
     return lit / float(LAMP_FILTER_TAPS);
-}
-
-// 0..1: how much of the lamp reaches `world`, the arguments as lamp_shadow_decided's.
-float lamp_shadow_visibility(int layer, float R, vec3 lamp_pos, vec3 world, vec3 Ng) {
-    LampReceiver r;
-    float decided = lamp_shadow_decided(layer, R, lamp_pos, world, Ng, r);
-    if (decided >= 0.0) return decided;  // a return: a vector that all decided skips the taps
-    return lamp_shadow_filtered(layer, R, r);
 }
 
 // The same for lamp i of the uniforms.

@@ -10,10 +10,12 @@
 //
 // Light classes (where the driver has ARB_shader_stencil_export): compiled with PBR_CLASSIFY,
 // this file copies each pixel's light_class (pbr_lighting.glsl; the G-buffer pass wrote it in
-// g_lightmap's alpha) to the stencil buffer; then one draw a class, stencil EQUAL to it, runs
-// a program compiled with LIGHT_CLASS, which leaves out the terms no pixel of that class needs. A GPU skips a branch its whole warp
-// agrees on; a software rasterizer runs every branch (under a mask) and skips only a loop's
-// further turns, so there the classes are how a pixel pays only for its own light.
+// g_lightmap's alpha) to the stencil buffer, over the bit CLASS_STENCIL that marks a surface
+// (the sky keeps the frame's 0). Then one draw a class, stencil EQUAL to it, runs a program
+// compiled with LIGHT_CLASS, which leaves out the terms no pixel of that class needs. A GPU
+// skips a branch its whole warp agrees on; a software rasterizer runs every branch (under a
+// mask) and skips only a loop's further turns, so there the classes are how a pixel pays only
+// for its own light.
 #ifdef PBR_CLASSIFY
 #extension GL_ARB_shader_stencil_export : require
 #endif
@@ -36,8 +38,16 @@ uniform sampler2D g_face_lamps;
 uniform sampler2D g_base_lightmapped;
 uniform sampler2D g_lightmap;
 
-// The Surface the G-buffer holds at pixel p.
-Surface gbuffer_surface(ivec2 p) {
+#ifdef PBR_CLASSIFY
+void main() {
+    // One fetch: a class computed here from the whole G-buffer cost llvmpipe five times this.
+    gl_FragStencilRefARB = CLASS_STENCIL | int(texelFetch(g_lightmap, ivec2(gl_FragCoord.xy), 0).a);
+}
+#else
+layout(location = 0) out vec4 out_color;
+
+void main() {
+    ivec2 p = ivec2(gl_FragCoord.xy);
     vec4 world_ao = texelFetch(g_world_ao, p, 0);
     vec4 normal_roughness = texelFetch(g_normal_roughness, p, 0);
     vec4 geometric_metallic = texelFetch(g_geometric_metallic, p, 0);
@@ -55,20 +65,6 @@ Surface gbuffer_surface(ivec2 p) {
     s.base = base_lightmapped.rgb;
     s.has_lightmap = base_lightmapped.a > 0.5;
     s.lightmap = texelFetch(g_lightmap, p, 0).rgb;
-    return s;
-}
-
-#ifdef PBR_CLASSIFY
-void main() {
-    // runtime/passes/pbr.py CLASS_STENCIL: a surface's stencil value is never 0 (the sky's).
-    // (One fetch: a class computed here from the whole G-buffer cost llvmpipe five times this.)
-    gl_FragStencilRefARB = 16 | int(texelFetch(g_lightmap, ivec2(gl_FragCoord.xy), 0).a);
-}
-#else
-layout(location = 0) out vec4 out_color;
-
-void main() {
-    Surface s = gbuffer_surface(ivec2(gl_FragCoord.xy));
     out_color = vec4(surface_radiance(s), 0.0);  // alpha: the emission's 1 stays 1
 }
 #endif

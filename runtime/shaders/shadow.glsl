@@ -130,23 +130,11 @@ vec3 shadow_face_normal(vec3 world_pos) {
     return cross(dFdx(world_pos), dFdy(world_pos));
 }
 
-// A receiver of the sun's shadow: its point in (u, v, d), its plane's depth gradient there and
-// its depth bias.
-struct SunReceiver {
-    vec3 s;
-    vec2 grad;
-    float bias;
-};
-
-// Visibility of the sun at a world point with its geometric normal (facing the viewer), its
-// triangle's shadow_face_normal and NdotL = dot(geometric_normal, toward the sun), where it is
-// known without a tap: 0 or 1 (the taps would give the same), or -1 where the filter must run
-// (sun_shadow_filtered of `r`).
-float sun_shadow_decided(vec3 world_pos, vec3 geometric_normal, vec3 face, float NdotL,
-                         out SunReceiver r) {
-    r = SunReceiver(vec3(0.0), vec2(0.0), 0.0);
-    int mode = sun_shadow_mode();
-    if (mode == 0) return 1.0;
+// Visibility of the sun (0..1) at a world point with its geometric normal (facing the viewer),
+// its triangle's shadow_face_normal and NdotL = dot(geometric_normal, toward the sun).
+// Multiply the sun's direct term only.
+float sun_shadow(vec3 world_pos, vec3 geometric_normal, vec3 face, float NdotL) {
+    if (sun_shadow_mode() == 0) return 1.0;
     if (NdotL <= 0.0) return 0.0;  // the sun is behind the surface
     float cos_i = max(NdotL, 1e-3);
     float sin_i = sqrt(max(1.0 - cos_i * cos_i, 0.0));
@@ -171,7 +159,6 @@ float sun_shadow_decided(vec3 world_pos, vec3 geometric_normal, vec3 face, float
     }
     float bias = (u_shadow_bias.x + u_shadow_bias.y * tan_i) * u_shadow_texel
                / u_shadow_depth_range;
-    r = SunReceiver(s, grad, bias);
     if (u_shadow_bounds_on) {
         // Every tap compares a receiver depth within `spread` of s.z - bias (the receiver
         // plane over the kernel's reach) with a stored depth within the tile's bounds: all
@@ -182,32 +169,18 @@ float sun_shadow_decided(vec3 world_pos, vec3 geometric_normal, vec3 face, float
         ivec2 tile = min(ivec2(s.xy * size) / u_shadow_bounds_tile,
                          textureSize(u_shadow_bounds, 0) - 1);
         vec4 b = texelFetch(u_shadow_bounds, tile, 0);
-        float radius = mode == 2 ? u_shadow_max_radius * u_shadow_texel
-                                 : u_shadow_pcf_radius * u_shadow_texel;
+        float radius = sun_shadow_mode() == 2 ? u_shadow_max_radius * u_shadow_texel
+                                          : u_shadow_pcf_radius * u_shadow_texel;
         vec2 reach = radius / u_shadow_extent + 1.5 / size;  // uv, taps plus their gather
         float spread = dot(abs(grad), reach);
         float ref = s.z - bias;
-        vec2 bounds = mode == 2 ? b.zw : b.xy;
+        vec2 bounds = sun_shadow_mode() == 2 ? b.zw : b.xy;
         if (ref + spread <= bounds.x) return 1.0;
-        if (mode == 1 && ref - spread > bounds.y) return 0.0;
+        if (sun_shadow_mode() == 1 && ref - spread > bounds.y) return 0.0;
     }
-    return -1.0;
-}
-
-// The filter's visibility (0..1) of a receiver sun_shadow_decided left undecided.
-float sun_shadow_filtered(SunReceiver r) {
     mat2 rot = shadow_rotation();
-    if (sun_shadow_mode() == 2) return shadow_pcss(r.s, r.grad, r.bias, rot);
-    return shadow_pcf(r.s, r.grad, r.bias, u_shadow_pcf_radius * u_shadow_texel, rot);
-}
-
-// Visibility of the sun (0..1), the arguments as sun_shadow_decided's. Multiply the sun's
-// direct term only.
-float sun_shadow(vec3 world_pos, vec3 geometric_normal, vec3 face, float NdotL) {
-    SunReceiver r;
-    float decided = sun_shadow_decided(world_pos, geometric_normal, face, NdotL, r);
-    if (decided >= 0.0) return decided;  // a return, so a vector that all decided skips the taps
-    return sun_shadow_filtered(r);
+    if (sun_shadow_mode() == 2) return shadow_pcss(s, grad, bias, rot);
+    return shadow_pcf(s, grad, bias, u_shadow_pcf_radius * u_shadow_texel, rot);
 }
 
 #endif  // FRAGMENT_SHADER
