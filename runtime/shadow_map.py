@@ -25,6 +25,7 @@ from .gl import upload_texture_2d
 from .glsl import set_uniform
 from .image_files import read_exr
 from .mathutil import gl_bytes
+from .shadow_planes import plane_bounds
 
 log = logging.getLogger(__name__)
 
@@ -33,6 +34,7 @@ MAX_TAPS = 64  # runtime/shaders/shadow.glsl SHADOW_MAX_TAPS
 MAX_RADIUS_TEXELS = 24.0
 BOUNDS_UNIT = 19  # above the lightmap's (runtime/lightmap.py)
 BOUNDS_TILE = 8  # texels a side of one depth-bounds tile (runtime/shaders/shadow.glsl)
+PLANES_UNIT = 27  # above the G-buffer's (runtime/gbuffer.py: 21..26)
 MODES = {name: index for index, name in enumerate(SHADOW_MODES)}
 # NDC [-1, 1]^3 -> [0, 1]^3: texture coordinates and window depth (glDepthRange 0..1).
 _NDC_TO_TEXTURE = np.array(
@@ -83,6 +85,8 @@ class ShadowMap:
     # RGBA32F, a texel per BOUNDS_TILE^2 tile: (min, max) stored depth within reach of a PCF
     # kernel (RG) and of PCSS's largest search (BA) around any point of the tile.
     bounds: moderngl.Texture | None = None
+    # RGBA32F, the same tiles, PCF's reach then PCSS's side by side: runtime/shadow_planes.py.
+    planes: moderngl.Texture | None = None
 
     @classmethod
     def from_data(
@@ -102,11 +106,10 @@ class ShadowMap:
         texel_uv = min(data.extent[0] / w, data.extent[1] / h)  # metres, the finer axis
         reach = [r * data.texel_size / texel_uv for r in (data.pcf_radius, MAX_RADIUS_TEXELS)]
         bounds = depth_bounds(depth, BOUNDS_TILE, reach)
-        bounds_texture = None
+        bounds_texture = planes_texture = None
         if bounds is not None:
-            bh, bw = bounds.shape[:2]
-            bounds_texture = ctx.texture((bw, bh), 4, bounds.tobytes(), dtype="f4")
-            bounds_texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            bounds_texture = _tile_texture(ctx, bounds)
+            planes_texture = _tile_texture(ctx, plane_bounds(depth, BOUNDS_TILE, reach))
         return cls(
             texture=texture,
             matrix=matrix,
@@ -118,12 +121,22 @@ class ShadowMap:
             pcf_radius=data.pcf_radius,
             sun_angle=data.sun_angle,
             bounds=bounds_texture,
+            planes=planes_texture,
         )
 
     def release(self) -> None:
         self.texture.release()
-        if self.bounds is not None:
-            self.bounds.release()
+        for texture in (self.bounds, self.planes):
+            if texture is not None:
+                texture.release()
+
+
+def _tile_texture(ctx: moderngl.Context, rows: np.ndarray) -> moderngl.Texture:
+    """(h, w, 4) float32 per-tile data as an RGBA32F texture read with texelFetch."""
+    h, w = rows.shape[:2]
+    texture = ctx.texture((w, h), 4, np.ascontiguousarray(rows, np.float32).tobytes(), dtype="f4")
+    texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
+    return texture
 
 
 def depth_bounds(depth: np.ndarray, tile: int, reach_texels: list[float]) -> np.ndarray | None:
@@ -197,3 +210,5 @@ def bind_sun_shadow(
         shadow.bounds.use(BOUNDS_UNIT)
         set_uniform(program, "u_shadow_bounds", BOUNDS_UNIT)
         set_uniform(program, "u_shadow_bounds_tile", BOUNDS_TILE)
+        shadow.planes.use(PLANES_UNIT)
+        set_uniform(program, "u_shadow_planes", PLANES_UNIT)

@@ -52,6 +52,8 @@ FUZZ_RECORDS = "tests/fuzz/test_fuzz_records.py"
 CULLING = "tests/runtime/test_culling.py"
 FAST_PATHS = "tests/e2e/test_fast_paths.py"
 DEPTH_BOUNDS = "tests/runtime/test_shadow_depth_bounds.py"
+DEPTH_PLANES = "tests/runtime/test_shadow_planes.py"
+SHADOW_FILTERING = "tests/runtime/test_shadow_filtering.py"
 LAMP_BOUNDS = "tests/runtime/test_lamp_bounds.py"
 CUBE_ARRAY = "tests/runtime/test_cube_array.py"
 LAMP_EARLY_OUTS = "tests/runtime/test_lamp_early_outs.py"
@@ -749,6 +751,41 @@ MUTANTS = (
         "k = int(np.ceil((r + 1.5) / tile))",
         "k = int(np.ceil(r / tile))",
         (DEPTH_BOUNDS,),
+    ),
+    Mutant(
+        "shadow-planes-no-gather-margin",
+        "runtime/shadow_planes.py",
+        "k = int(np.ceil((reach + 1.5) / tile))",
+        "k = int(np.ceil(reach / tile))",
+        (DEPTH_PLANES,),
+    ),
+    Mutant(
+        "shadow-planes-neighbour-slopes-ignored",
+        "runtime/shadow_planes.py",
+        "- (np.abs(gx[yj, xj] - gxi) + np.abs(gy[yj, xj] - gyi)) * half",
+        "- 0.0",
+        (DEPTH_PLANES,),
+    ),
+    Mutant(
+        "shadow-planes-reach-leaves-the-map",
+        "runtime/shadow_planes.py",
+        "bound[:k, :] = bound[-k:, :] = bound[:, :k] = bound[:, -k:] = NO_BOUND",
+        "pass",
+        (DEPTH_PLANES,),
+    ),
+    Mutant(
+        "shadow-plane-test-without-residual",
+        "runtime/shaders/shadow.glsl",
+        "float slack = plane.x + dot(plane.yz, from_centre) + plane.w - ref",
+        "float slack = plane.x + dot(plane.yz, from_centre) - ref",
+        (SHADOW_FILTERING,),
+    ),
+    Mutant(
+        "shadow-plane-test-at-the-tile-corner",
+        "runtime/shaders/shadow.glsl",
+        "(vec2(tile) + 0.5) * float(u_shadow_bounds_tile)",
+        "vec2(tile) * float(u_shadow_bounds_tile)",
+        (SHADOW_FILTERING,),
     ),
     Mutant(
         "ocean-slower-backend",

@@ -42,6 +42,10 @@ uniform float u_shadow_max_radius;        // texels; caps PCSS search and filter
 uniform bool u_shadow_bounds_on;
 uniform sampler2D u_shadow_bounds;
 uniform int u_shadow_bounds_tile;
+// Depth planes (runtime/shadow_planes.py), a texel per bounds tile, PCF's reach then PCSS's side
+// by side: the plane (c, gx, gy) fitted to the tile's depths, at its centre and per texel, and
+// r: every depth within the reach of the tile is at least that plane plus r.
+uniform sampler2D u_shadow_planes;
 
 // Interleaved gradient noise (Jimenez 2014, "Next Generation Post Processing in Call of Duty:
 // Advanced Warfare", SIGGRAPH course): per-pixel rotation of the kernel.
@@ -177,6 +181,17 @@ float sun_shadow(vec3 world_pos, vec3 geometric_normal, vec3 face, float NdotL) 
         vec2 bounds = sun_shadow_mode() == 2 ? b.zw : b.xy;
         if (ref + spread <= bounds.x) return 1.0;
         if (sun_shadow_mode() == 1 && ref - spread > bounds.y) return 0.0;
+        // Lit on a plane: a tap at texel centre t (within `reach` of the receiver) compares the
+        // stored depth, at least c + g . (t - centre) + r, with ref + grad . (t - receiver); the
+        // difference is at least `slack` everywhere in the reach, so slack >= 0 lights every
+        // tap (PCSS: no blocker). Exact as well, and true on slanted sunlit surfaces, where the
+        // bounds above are not.
+        int side = sun_shadow_mode() == 2 ? textureSize(u_shadow_bounds, 0).x : 0;
+        vec4 plane = texelFetch(u_shadow_planes, tile + ivec2(side, 0), 0);
+        vec2 from_centre = s.xy * size - (vec2(tile) + 0.5) * float(u_shadow_bounds_tile);
+        float slack = plane.x + dot(plane.yz, from_centre) + plane.w - ref
+                    - dot(abs(plane.yz - grad / size), reach * size);
+        if (slack >= 0.0) return 1.0;
     }
     mat2 rot = shadow_rotation();
     if (sun_shadow_mode() == 2) return shadow_pcss(s, grad, bias, rot);

@@ -321,3 +321,38 @@ def test_no_shadow_step_means_unshadowed(ctx, tmp_path):
     )
     view = TopDown(ctx, root, pixels=64)
     assert np.array_equal(view.radiance(shadows="pcf"), view.radiance(shadows="off"))
+
+
+@pytest.fixture(scope="module")
+def sheet_scene(ctx, tmp_path_factory):
+    """A 1.5 cm sheet on the ground, the sun low and at an angle to the map's axes: a step of a
+    few texels' depth, which the depth planes' bounds must tell from the ground's own slope."""
+    sun = sun_toward(20.0, 215.0)
+    mesh, base, shadow_pts = box_geometry(sun, dict(SLAB, size=(0.8, 0.015, 0.5)))
+    root = bake_set(
+        tmp_path_factory.mktemp("sheet"),
+        [plane("Ground", 8.0), mesh],
+        markers(sun, ((-1.5, -0.1, -1.5), (1.5, 0.5, 1.5)), angle=0.02),
+        MAP,
+    )
+    return TopDown(ctx, root, half=0.6), sun, base, shadow_pts
+
+
+@pytest.mark.parametrize("mode", ["pcf", "pcss"])
+@pytest.mark.parametrize("scene", ["box", "wide", "slab", "sheet"])
+def test_early_outs_give_the_taps_answer(
+    box_scene, wide_sun_scene, slab_scene, sheet_scene, scene, mode
+):
+    """The shadow's exact early-outs (depth bounds, depth planes: Settings.fast_paths) against
+    the taps alone, on a ground slanted to the sun with a box's, a slab's or a thin sheet's
+    shadow on it: the same light (up to the deferred and forward paths' rounding), lit,
+    penumbra and umbra alike."""
+    scenes = {"box": box_scene, "wide": wide_sun_scene, "slab": slab_scene, "sheet": sheet_scene}
+    view = scenes[scene][0]
+    fast = view.radiance(shadows=mode).sum(-1)
+    taps = view.radiance(shadows=mode, fast_paths=False).sum(-1)
+    lit = taps.max()
+    partial = (taps > 0.05 * lit) & (taps < 0.95 * lit)
+    assert partial.mean() > 0.002  # edges seen; and umbra, but under the sheet's thin shadow
+    assert (taps < 1e-3 * lit).mean() > 0.001 or scene == "sheet"
+    assert np.abs(fast - taps).max() <= 2e-3 * lit
