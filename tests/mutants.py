@@ -53,6 +53,7 @@ CULLING = "tests/runtime/test_culling.py"
 FAST_PATHS = "tests/e2e/test_fast_paths.py"
 DEPTH_BOUNDS = "tests/runtime/test_shadow_depth_bounds.py"
 DEPTH_PLANES = "tests/runtime/test_shadow_planes.py"
+GBUFFER_PACK = "tests/runtime/test_gbuffer_pack.py"
 SHADOW_FILTERING = "tests/runtime/test_shadow_filtering.py"
 LAMP_BOUNDS = "tests/runtime/test_lamp_bounds.py"
 CUBE_ARRAY = "tests/runtime/test_cube_array.py"
@@ -786,6 +787,27 @@ MUTANTS = (
         "(vec2(tile) + 0.5) * float(u_shadow_bounds_tile)",
         "vec2(tile) * float(u_shadow_bounds_tile)",
         (SHADOW_FILTERING,),
+    ),
+    Mutant(
+        "gbuffer-octahedron-folded-unswapped",
+        "runtime/shaders/gbuffer_pack.glsl",
+        "(1.0 - abs(n.yx)) * oct_sign(n.xy)",
+        "(1.0 - abs(n.xy)) * oct_sign(n.xy)",
+        (GBUFFER_PACK,),
+    ),
+    Mutant(
+        "gbuffer-class-bits-shifted",
+        "runtime/shaders/gbuffer_pack.glsl",
+        "(uint(light_class & 7) << 8)",
+        "(uint(light_class & 7) << 9)",
+        (GBUFFER_PACK,),
+    ),
+    Mutant(
+        "gbuffer-decode-folds-the-upper-half",
+        "runtime/gbuffer.py",
+        "fold = np.maximum(-n[..., 2:], 0.0)",
+        "fold = np.maximum(n[..., 2:], 0.0)",
+        (GBUFFER_PACK,),
     ),
     Mutant(
         "ocean-slower-backend",

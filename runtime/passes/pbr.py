@@ -21,7 +21,7 @@ from ..debug_views import ALL_LAMPS, DebugView, find
 from ..environment import MAX_PROBES, SKY_LAYER, Lighting
 from ..frame import Frame
 from ..gbuffer import FIRST_UNIT as GBUFFER_UNIT
-from ..gbuffer import LAYOUT as GBUFFER_LAYOUT
+from ..gbuffer import SAMPLERS as GBUFFER_SAMPLERS
 from ..gbuffer import GBuffer
 from ..gl_raw import (
     GL_ALWAYS,
@@ -111,7 +111,9 @@ class PbrPass:
         for p in self.lighting_programs:
             self._set_units(p)
         if self.classify_program is not None:
-            self.classify_program["g_lightmap"] = GBUFFER_UNIT + GBUFFER_LAYOUT.index("g_lightmap")
+            self.classify_program["g_material"] = GBUFFER_UNIT + GBUFFER_SAMPLERS.index(
+                "g_material"
+            )
         layout = "3f 3f 4f 2f 2f"
         attrs = ("in_position", "in_normal", "in_tangent", "in_uv", "in_lightmap_uv")
         self.vaos, self.gbuffer_vaos = (
@@ -160,7 +162,7 @@ class PbrPass:
         not share units)."""
         set_uniform(p, "u_brdf_lut", IBL_UNITS["u_brdf_lut"])
         set_array_sampler(p, "u_specular", IBL_UNITS["u_specular"])
-        for unit, name in enumerate(GBUFFER_LAYOUT, start=GBUFFER_UNIT):
+        for unit, name in enumerate(GBUFFER_SAMPLERS, start=GBUFFER_UNIT):
             set_uniform(p, name, unit)
 
     def _class_program(self, light_class: int, sun_mode: int) -> tuple[moderngl.Program, object]:

@@ -3,6 +3,7 @@
 // Surface (pbr_lighting.glsl) and either shades it here (forward) or, compiled with
 // PBR_GBUFFER, writes it to the G-buffer (runtime/gbuffer.py) for pbr_deferred.glsl.
 #include "pbr_lighting.glsl"
+#include "gbuffer_pack.glsl"
 #include "debug_channels.glsl"
 
 #ifdef VERTEX_SHADER
@@ -73,7 +74,8 @@ vec3 shading_normal() {
     return N;
 }
 
-// The fragment's surface: this draw's material and lightmap at the interpolated attributes.
+// The fragment's surface: this draw's material and lightmap at the interpolated attributes,
+// its lamp bits not yet set (lit_by_lamps).
 Surface fragment_surface() {
     Surface s;
     s.world = v_world;
@@ -89,7 +91,13 @@ Surface fragment_surface() {
     if (!gl_FrontFacing) s.Ng = -s.Ng;
     s.has_lightmap = u_has_lightmap;  // uniform per draw
     s.lightmap = u_has_lightmap ? texture(lightmap_tex, v_lightmap_uv).rgb : vec3(0.0);
-    s.lamp_mask = lamps_lighting(u_lamp_mask, s.world, s.N);  // the draw's lamps that light it
+    s.lamp_mask = 0;
+    return s;
+}
+
+// The surface with its lamp bits: the draw's lamps that light it.
+Surface lit_by_lamps(Surface s) {
+    s.lamp_mask = lamps_lighting(u_lamp_mask, s.world, s.N);
     return s;
 }
 
@@ -99,31 +107,26 @@ vec3 fragment_emission() {
 }
 
 #ifdef PBR_GBUFFER
-// runtime/gbuffer.py LAYOUT: the emission goes straight to the HDR target, which
-// pbr_deferred.glsl then adds the reflected light to.
+// runtime/gbuffer.py LAYOUT, packed by gbuffer_pack.glsl: the emission goes straight to the
+// HDR target, which pbr_deferred.glsl then adds the reflected light to.
 layout(location = 0) out vec4 out_emission;
 layout(location = 1) out vec4 out_world_ao;
-layout(location = 2) out vec4 out_normal_roughness;
-layout(location = 3) out vec4 out_geometric_metallic;
-layout(location = 4) out vec4 out_face_lamps;
-layout(location = 5) out vec4 out_base_lightmapped;
-layout(location = 6) out vec4 out_lightmap;
+layout(location = 2) out uvec4 out_normals;
+layout(location = 3) out uvec4 out_material;
 
 void main() {
-    Surface s = fragment_surface();
+    // Lamp bits and class from the values the lighting pass will unpack.
+    Surface s = lit_by_lamps(quantized(fragment_surface()));
     out_emission = vec4(fragment_emission(), 1.0);
     out_world_ao = vec4(s.world, s.ao);
-    out_normal_roughness = vec4(s.N, s.roughness);
-    out_geometric_metallic = vec4(s.Ng, s.metallic);
-    out_face_lamps = vec4(s.face, float(s.lamp_mask));
-    out_base_lightmapped = vec4(s.base, s.has_lightmap ? 1.0 : 0.0);
-    out_lightmap = vec4(s.lightmap, float(light_class(s)));  // pbr_deferred.glsl classes
+    out_normals = pack_normals(s);
+    out_material = pack_material(s, light_class(s));  // pbr_deferred.glsl classes
 }
 #else
 layout(location = 0) out vec4 out_color;
 
 void main() {
-    Surface s = fragment_surface();
+    Surface s = lit_by_lamps(fragment_surface());
     if (u_debug_channel != 0) {
         out_color = vec4(debug_channel(s.base, s.N, s.roughness, s.metallic, s.ao, s.lightmap),
                          1.0);

@@ -9,8 +9,8 @@
 // lighting, most of the pass's cost, runs once a pixel with full lanes.
 //
 // Light classes (where the driver has ARB_shader_stencil_export): compiled with PBR_CLASSIFY,
-// this file copies each pixel's light_class (pbr_lighting.glsl; the G-buffer pass wrote it in
-// g_lightmap's alpha) to the stencil buffer, over the bit CLASS_STENCIL that marks a surface
+// this file copies each pixel's light_class (pbr_lighting.glsl; the G-buffer pass packed it in
+// g_material: gbuffer_pack.glsl) to the stencil buffer, over the bit CLASS_STENCIL that marks a surface
 // (the sky keeps the frame's 0). Then one draw a class, stencil EQUAL to it, runs a program
 // compiled with LIGHT_CLASS, which leaves out the terms no pixel of that class needs. A GPU
 // skips a branch its whole warp agrees on; a software rasterizer runs every branch (under a
@@ -20,6 +20,7 @@
 #extension GL_ARB_shader_stencil_export : require
 #endif
 #include "pbr_lighting.glsl"
+#include "gbuffer_pack.glsl"
 
 #ifdef VERTEX_SHADER
 void main() {
@@ -32,39 +33,22 @@ void main() {
 
 #ifdef FRAGMENT_SHADER
 uniform sampler2D g_world_ao;
-uniform sampler2D g_normal_roughness;
-uniform sampler2D g_geometric_metallic;
-uniform sampler2D g_face_lamps;
-uniform sampler2D g_base_lightmapped;
-uniform sampler2D g_lightmap;
+uniform usampler2D g_normals;
+uniform usampler2D g_material;
 
 #ifdef PBR_CLASSIFY
 void main() {
     // One fetch: a class computed here from the whole G-buffer cost llvmpipe five times this.
-    gl_FragStencilRefARB = CLASS_STENCIL | int(texelFetch(g_lightmap, ivec2(gl_FragCoord.xy), 0).a);
+    uvec4 material = texelFetch(g_material, ivec2(gl_FragCoord.xy), 0);
+    gl_FragStencilRefARB = CLASS_STENCIL | packed_light_class(material);
 }
 #else
 layout(location = 0) out vec4 out_color;
 
 void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
-    vec4 world_ao = texelFetch(g_world_ao, p, 0);
-    vec4 normal_roughness = texelFetch(g_normal_roughness, p, 0);
-    vec4 geometric_metallic = texelFetch(g_geometric_metallic, p, 0);
-    vec4 face_lamps = texelFetch(g_face_lamps, p, 0);
-    vec4 base_lightmapped = texelFetch(g_base_lightmapped, p, 0);
-    Surface s;
-    s.world = world_ao.xyz;
-    s.ao = world_ao.w;
-    s.N = normal_roughness.xyz;
-    s.roughness = normal_roughness.w;
-    s.Ng = geometric_metallic.xyz;
-    s.metallic = geometric_metallic.w;
-    s.face = face_lamps.xyz;
-    s.lamp_mask = int(face_lamps.w);
-    s.base = base_lightmapped.rgb;
-    s.has_lightmap = base_lightmapped.a > 0.5;
-    s.lightmap = texelFetch(g_lightmap, p, 0).rgb;
+    Surface s = unpack_surface(texelFetch(g_world_ao, p, 0), texelFetch(g_normals, p, 0),
+                               texelFetch(g_material, p, 0));
     out_color = vec4(surface_radiance(s), 0.0);  // alpha: the emission's 1 stays 1
 }
 #endif

@@ -14,6 +14,7 @@ import pytest
 
 from seacabin.runtime.bakeset import BakedSet
 from seacabin.runtime.frame import Settings
+from seacabin.runtime.gbuffer import decode
 from seacabin.runtime.headless import open_view, render_image
 from seacabin.runtime.passes.pbr import LIGHT_LAMPS, LIGHT_SH9, LIGHT_SUN
 from seacabin.runtime.renderer import camera_from_preset
@@ -35,15 +36,17 @@ def _cameras(view):
 
 
 def _clear_gbuffer(view) -> None:
-    """Zeros in the G-buffer, which a frame writes only where a surface is."""
-    for texture in view.renderer.target.gbuffer.textures:
-        texture.write(np.zeros((SIZE[1], SIZE[0], 4), np.float32).tobytes())
+    """NaN positions and zeros elsewhere in the G-buffer, which a frame writes only where a
+    surface is."""
+    first, *rest = view.renderer.target.gbuffer.textures
+    first.write(np.full((SIZE[1], SIZE[0], 4), np.nan, np.float32).tobytes())
+    for texture in rest:
+        texture.write(np.zeros((SIZE[1], SIZE[0], 4), np.uint32).tobytes())
 
 
-def _gbuffer(view) -> list[np.ndarray]:
-    """The G-buffer's attachments (runtime/gbuffer.py LAYOUT order), top row last."""
-    textures = view.renderer.target.gbuffer.textures
-    return [np.frombuffer(t.read(), np.float32).reshape(SIZE[1], SIZE[0], 4) for t in textures]
+def _gbuffer(view) -> dict[str, np.ndarray]:
+    """The G-buffer's surfaces (runtime/gbuffer.py decode), top row last."""
+    return decode(view.renderer.target.gbuffer)
 
 
 def _stencil(view) -> np.ndarray:
@@ -65,7 +68,7 @@ def test_frames_by_class_equal_the_one_program_frames(view, lightmap):
         by_class = render_image(view.renderer, view.output, camera, settings).astype(int)
         assert np.array_equal(by_class, whole), f"{name}: the classes changed the picture"
         assert np.array_equal(_stencil(view), whole_stencil), f"{name}: stencil left behind"
-        classes_seen |= set(np.unique(_gbuffer(view)[5][..., 3]).astype(int).tolist())
+        classes_seen |= set(np.unique(_gbuffer(view)["light_class"]).tolist())
         _clear_gbuffer(view)
     # Every term is in and out of some class, so each class program was drawn and compared.
     for term in (LIGHT_SUN, LIGHT_LAMPS) + ((LIGHT_SH9,) if not lightmap else ()):
@@ -86,13 +89,11 @@ def test_classes_and_lamp_bits_match_numpy(view):
     for name, camera in _cameras(view).items():
         _clear_gbuffer(view)
         render_image(view.renderer, view.output, camera, Settings())
-        world_ao, normal_rough, geometric, face_lamps, _, lightmap = _gbuffer(view)
-        covered = np.linalg.norm(normal_rough[..., :3], axis=-1) > 0.5  # unit where written
-        world, N, Ng = (
-            a[covered][:, :3].astype(np.float64) for a in (world_ao, normal_rough, geometric)
-        )
-        bits = face_lamps[covered][:, 3].astype(int)
-        light_class = lightmap[covered][:, 3].astype(int)
+        surfaces = _gbuffer(view)
+        covered = np.isfinite(surfaces["world"]).all(-1)  # written there
+        world, N, Ng = (surfaces[key][covered] for key in ("world", "N", "Ng"))
+        bits = surfaces["lamp_mask"][covered]
+        light_class = surfaces["light_class"][covered]
         # The sun: facing it with both normals, where the G-buffer's values are clear of 0.
         n_sun, ng_sun = N @ sun, Ng @ sun
         clear = (np.abs(n_sun) > EPS) & (np.abs(ng_sun) > EPS)
