@@ -35,6 +35,8 @@ class GBuffer:
     fbo: moderngl.Framebuffer  # the target's colour and depth-stencil, then the textures
     textures: list[moderngl.Texture]
     target_fbo: moderngl.Framebuffer  # the frame target itself, which the lighting draws into
+    # The textures and the depth-stencil alone: for materials that emit nothing (pbr.glsl).
+    surfaces_fbo: moderngl.Framebuffer | None = None
 
     def use_textures(self) -> None:
         for unit, texture in enumerate(self.textures, start=FIRST_UNIT):
@@ -42,6 +44,8 @@ class GBuffer:
 
     def release(self) -> None:
         self.fbo.release()
+        if self.surfaces_fbo is not None:
+            self.surfaces_fbo.release()
         for texture in self.textures:
             texture.release()
 
@@ -60,10 +64,13 @@ def make_gbuffer(
         texture = ctx.texture(color.size, 4, dtype=dtype)
         texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
         textures.append(texture)
-    fbo = ctx.framebuffer(color_attachments=[color, *textures])
-    raw.attach_depth_stencil(fbo, depth_stencil)
-    fbo.depth_mask = True  # moderngl does not know of the raw attachment; let it write depth
-    return GBuffer(fbo, textures, target_fbo)
+    fbos = []
+    for attachments in ([color, *textures], textures):
+        fbo = ctx.framebuffer(color_attachments=attachments)
+        raw.attach_depth_stencil(fbo, depth_stencil)
+        fbo.depth_mask = True  # moderngl does not know of the raw attachment; let it write depth
+        fbos.append(fbo)
+    return GBuffer(fbos[0], textures, target_fbo, fbos[1])
 
 
 def _oct_decode(bits: np.ndarray) -> np.ndarray:

@@ -54,6 +54,7 @@ FAST_PATHS = "tests/e2e/test_fast_paths.py"
 DEPTH_BOUNDS = "tests/runtime/test_shadow_depth_bounds.py"
 DEPTH_PLANES = "tests/runtime/test_shadow_planes.py"
 GBUFFER_PACK = "tests/runtime/test_gbuffer_pack.py"
+MATERIAL_VARIANTS = "tests/e2e/test_material_variants.py"
 SHADOW_FILTERING = "tests/runtime/test_shadow_filtering.py"
 LAMP_BOUNDS = "tests/runtime/test_lamp_bounds.py"
 CUBE_ARRAY = "tests/runtime/test_cube_array.py"
@@ -808,6 +809,27 @@ MUTANTS = (
         "fold = np.maximum(-n[..., 2:], 0.0)",
         "fold = np.maximum(n[..., 2:], 0.0)",
         (GBUFFER_PACK,),
+    ),
+    Mutant(
+        "material-variant-never-emissive",
+        "runtime/passes/pbr.py",
+        "return cls(any(m.emissive), shared or m.occlusion_texture is None)",
+        "return cls(False, shared or m.occlusion_texture is None)",
+        (MATERIAL_VARIANTS,),
+    ),
+    Mutant(
+        "material-variant-without-emission-into-the-frame",
+        "runtime/passes/pbr.py",
+        "(gbuffer.fbo if emissive else gbuffer.surfaces_fbo).use()",
+        "gbuffer.fbo.use()",
+        (MATERIAL_VARIANTS,),
+    ),
+    Mutant(
+        "material-variant-arm-occlusion-channel",
+        "runtime/shaders/pbr.glsl",
+        "float occlusion = mr.r;",
+        "float occlusion = mr.g;",
+        (MATERIAL_VARIANTS,),
     ),
     Mutant(
         "ocean-slower-backend",

@@ -11,6 +11,7 @@ drawn forward.
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import NamedTuple
 
 import moderngl
 import numpy as np
@@ -52,6 +53,25 @@ CLASS_STENCIL = 16  # defined for pbr_deferred.glsl's PBR_CLASSIFY main
 PROBE_MARGIN = 0.3
 
 
+class MaterialVariant(NamedTuple):
+    """What a primitive's G-buffer program leaves out (pbr.glsl): a software rasterizer runs
+    both sides of every branch, so a uniform test skips nothing, and a program compiled
+    without the code does. The picture is the same either way."""
+
+    emissive: bool  # it emits: the program writes the HDR target too
+    arm: bool  # occlusion is the metal-roughness texture's red (or unused): one lookup
+
+    @classmethod
+    def of(cls, prim: GpuPrimitive) -> MaterialVariant:
+        m, textures = prim.material, prim.textures
+        shared = textures["occlusion_tex"] is textures["metal_rough_tex"]
+        return cls(any(m.emissive), shared or m.occlusion_texture is None)
+
+    def defines(self) -> dict[str, int]:
+        flags = {"MATERIAL_EMISSIVE": self.emissive, "MATERIAL_ARM": self.arm}
+        return {name: 1 for name, on in flags.items() if on}
+
+
 class PbrPass:
     name = "pbr"
 
@@ -79,9 +99,14 @@ class PbrPass:
         self.programs = programs
         self.lamp_count = {"LAMP_COUNT": len(lamps)}  # the shaders' loops over lamps unroll
         self.program = programs.program("pbr.glsl", "pbr.glsl", self.lamp_count)  # forward
-        self.gbuffer_program = programs.program(
-            "pbr.glsl", "pbr.glsl", {**self.lamp_count, "PBR_GBUFFER": 1}
-        )
+        # The G-buffer pass: a program per material variant the primitives have.
+        self.variants = [MaterialVariant.of(p) for p in primitives]
+        self.gbuffer_programs = {
+            v: programs.program(
+                "pbr.glsl", "pbr.glsl", {**self.lamp_count, "PBR_GBUFFER": 1, **v.defines()}
+            )
+            for v in dict.fromkeys(self.variants)
+        }
         self.deferred_program = programs.program(
             "pbr_deferred.glsl", "pbr_deferred.glsl", self.lamp_count
         )
@@ -100,10 +125,10 @@ class PbrPass:
         )
         # Per (light class, sun filter): the program that lights it and its full-screen draw.
         self.class_programs: dict[tuple[int, int], tuple[moderngl.Program, object]] = {}
-        for p in (self.program, self.gbuffer_program):
+        for p in (self.program, *self.gbuffer_programs.values()):
             for unit, name in enumerate(TEXTURE_UNITS):
-                p[name] = unit
-            p["emissive_tex"] = EMISSIVE_UNIT
+                set_uniform(p, name, unit)  # a variant may read fewer
+            set_uniform(p, "emissive_tex", EMISSIVE_UNIT)
             p["lightmap_tex"] = LIGHTMAP_UNIT
         # The programs that light (their lighting uniforms set alike; class programs join as
         # they are made) and those that read materials (set per draw).
@@ -118,10 +143,10 @@ class PbrPass:
         attrs = ("in_position", "in_normal", "in_tangent", "in_uv", "in_lightmap_uv")
         self.vaos, self.gbuffer_vaos = (
             [
-                ctx.vertex_array(program, [(p.vao_buffers[0], layout, *attrs)], p.vao_buffers[1])
-                for p in primitives
+                ctx.vertex_array(program(i), [(p.vao_buffers[0], layout, *attrs)], p.vao_buffers[1])
+                for i, p in enumerate(primitives)
             ]
-            for program in (self.program, self.gbuffer_program)
+            for program in (lambda i: self.program, self._gbuffer_program)
         )
         self.fullscreen = ctx.vertex_array(self.deferred_program, [])
         self.classify_vao = (
@@ -156,6 +181,10 @@ class PbrPass:
             cubes: [lamp_mask(lamps, reach, *prim.bounds) for prim in primitives]
             for cubes, reach in ((True, lamp_shadows.reach[:n_lamps]), (False, unshadowed))
         }
+
+    def _gbuffer_program(self, index: int) -> moderngl.Program:
+        """The G-buffer program of primitive `index`'s material variant."""
+        return self.gbuffer_programs[self.variants[index]]
 
     def _set_units(self, p: moderngl.Program) -> None:
         """Texture units of a lighting program's samplers (even without IBL: samplers must
@@ -212,7 +241,7 @@ class PbrPass:
 
     def _set_lights(self, view: DebugView) -> None:
         # The G-buffer pass also tests which lamps light each pixel (lamps_lighting).
-        self._set_lights_of([*self.lighting_programs, self.gbuffer_program], view)
+        self._set_lights_of([*self.lighting_programs, *self.gbuffer_programs.values()], view)
 
     def _set_lights_of(self, programs: list[moderngl.Program], view: DebugView) -> None:
         """The lights' uniforms; a light the debug view leaves out gets zero intensity."""
@@ -251,7 +280,8 @@ class PbrPass:
         view = self._debug_view(frame.settings.debug_view)
         deferred = frame.settings.fast_paths and not frame.mirrored and view.channel == 0
         if deferred:  # the G-buffer pass classifies each pixel's light (pbr_deferred.glsl)
-            self.gbuffer_program["u_ibl"] = self._ibl_on(frame, view)
+            for p in self.gbuffer_programs.values():
+                p["u_ibl"] = self._ibl_on(frame, view)
         else:
             self._bind_lighting(self.program, frame, view)
         lightmap = self.lightmap if frame.settings.lightmap else None
@@ -263,11 +293,10 @@ class PbrPass:
         self.ctx.depth_func = "<="  # the pre-pass's own depths pass, anything behind them fails
         if deferred:
             gbuffer = self.gbuffer()
-            gbuffer.fbo.use()
-            # Each attachment takes the values as they are: its alpha is data (roughness,
-            # metallic, ...), and a panel drawn before this frame may have left blending on.
+            # Each attachment takes the values as they are: a panel drawn before this frame
+            # may have left blending on.
             self.ctx.disable(moderngl.BLEND)
-            self._draw_primitives(self.gbuffer_program, self.gbuffer_vaos, frame, view, drawn)
+            self._draw_gbuffer(gbuffer, frame, view, drawn)
             gbuffer.target_fbo.use()
             self._light_gbuffer(gbuffer, frame, view, drawn)
         else:
@@ -294,33 +323,57 @@ class PbrPass:
     def _draw_primitives(
         self, p: moderngl.Program, vaos: list, frame: Frame, view: DebugView, drawn: list[int]
     ) -> None:
-        """Each drawn primitive with its material, forward-lit or into the G-buffer."""
+        """Each drawn primitive with its material, forward-lit."""
+        self._set_view(p, frame)
+        p["u_debug_channel"] = view.channel
+        for index in drawn:
+            self._draw_primitive(p, vaos[index], index, frame, view)
+
+    def _draw_gbuffer(
+        self, gbuffer: GBuffer, frame: Frame, view: DebugView, drawn: list[int]
+    ) -> None:
+        """Each drawn primitive's Surface into the G-buffer with its material variant's
+        program: those that emit nothing first, into the surface targets alone (the frame's
+        clear is their emission), then the emissive ones with the HDR target too."""
+        for p in self.gbuffer_programs.values():
+            self._set_view(p, frame)
+        for emissive in (False, True):
+            group = [index for index in drawn if self.variants[index].emissive == emissive]
+            if group:
+                (gbuffer.fbo if emissive else gbuffer.surfaces_fbo).use()
+            for index in group:
+                p = self._gbuffer_program(index)
+                self._draw_primitive(p, self.gbuffer_vaos[index], index, frame, view)
+
+    def _set_view(self, p: moderngl.Program, frame: Frame) -> None:
         p["u_view_proj"].write(gl_bytes(frame.camera.view_proj))
         p["u_clip_plane"] = tuple(frame.clip_plane)
-        if p is self.program:
-            p["u_debug_channel"] = view.channel
+
+    def _draw_primitive(
+        self, p: moderngl.Program, vao, index: int, frame: Frame, view: DebugView
+    ) -> None:
+        """One primitive with its material's uniforms and textures."""
         masks = self.lamp_masks[bool(frame.settings.lamp_shadows)]
-        for index in drawn:
-            prim, vao = self.primitives[index], vaos[index]
-            lamps = masks[index] if frame.settings.fast_paths else self.all_lamps
-            set_uniform(p, "u_lamp_mask", lamps)  # absent where the scene has no lamps
-            m = prim.material
-            p["u_base_color"] = tuple(m.base_color)
-            p["u_metallic"] = m.metallic
-            p["u_roughness"] = m.roughness
-            p["u_emissive"] = tuple(np.asarray(m.emissive) * view.emissive)
-            p["u_normal_scale"] = m.normal_texture.scale if m.normal_texture else 1.0
-            p["u_occlusion_strength"] = m.occlusion_texture.scale if m.occlusion_texture else 0.0
-            p["u_has_tangents"] = m.normal_texture is not None
-            p["u_has_lightmap"] = self._lightmapped(frame, index)
-            for unit, name in enumerate(TEXTURE_UNITS):
-                prim.textures[name].use(unit)
-            prim.textures["emissive_tex"].use(EMISSIVE_UNIT)
-            if m.double_sided:
-                self.ctx.disable(moderngl.CULL_FACE)
-            else:
-                self.ctx.enable(moderngl.CULL_FACE)
-            vao.render(moderngl.TRIANGLES)
+        prim = self.primitives[index]
+        lamps = masks[index] if frame.settings.fast_paths else self.all_lamps
+        set_uniform(p, "u_lamp_mask", lamps)  # absent where the scene has no lamps
+        m = prim.material
+        p["u_base_color"] = tuple(m.base_color)
+        p["u_metallic"] = m.metallic
+        p["u_roughness"] = m.roughness
+        set_uniform(p, "u_emissive", tuple(np.asarray(m.emissive) * view.emissive))
+        p["u_normal_scale"] = m.normal_texture.scale if m.normal_texture else 1.0
+        p["u_occlusion_strength"] = m.occlusion_texture.scale if m.occlusion_texture else 0.0
+        p["u_has_tangents"] = m.normal_texture is not None
+        p["u_has_lightmap"] = self._lightmapped(frame, index)
+        for unit, name in enumerate(TEXTURE_UNITS):
+            prim.textures[name].use(unit)
+        prim.textures["emissive_tex"].use(EMISSIVE_UNIT)
+        if m.double_sided:
+            self.ctx.disable(moderngl.CULL_FACE)
+        else:
+            self.ctx.enable(moderngl.CULL_FACE)
+        vao.render(moderngl.TRIANGLES)
 
     def _light_gbuffer(
         self, gbuffer: GBuffer, frame: Frame, view: DebugView, drawn: list[int]

@@ -85,7 +85,12 @@ Surface fragment_surface() {
     s.base = base.rgb;
     s.roughness = clamp(u_roughness * mr.g, 0.02, 1.0);
     s.metallic = clamp(u_metallic * mr.b, 0.0, 1.0);
-    s.ao = 1.0 + u_occlusion_strength * (texture(occlusion_tex, v_uv).r - 1.0);
+#ifdef MATERIAL_ARM
+    float occlusion = mr.r;  // one ARM image holds occlusion too (the bake packs them)
+#else
+    float occlusion = texture(occlusion_tex, v_uv).r;
+#endif
+    s.ao = 1.0 + u_occlusion_strength * (occlusion - 1.0);
     s.N = shading_normal();
     s.Ng = normalize(v_normal);
     if (!gl_FrontFacing) s.Ng = -s.Ng;
@@ -107,17 +112,26 @@ vec3 fragment_emission() {
 }
 
 #ifdef PBR_GBUFFER
-// runtime/gbuffer.py LAYOUT, packed by gbuffer_pack.glsl: the emission goes straight to the
-// HDR target, which pbr_deferred.glsl then adds the reflected light to.
+// runtime/gbuffer.py LAYOUT, packed by gbuffer_pack.glsl. An emissive material's program
+// (MATERIAL_EMISSIVE) also writes its emission straight to the HDR target, which
+// pbr_deferred.glsl then adds the reflected light to; the others leave the frame's clear
+// there (no emission) and save the pass a target (runtime/passes/pbr.py material variants).
+#ifdef MATERIAL_EMISSIVE
 layout(location = 0) out vec4 out_emission;
-layout(location = 1) out vec4 out_world_ao;
-layout(location = 2) out uvec4 out_normals;
-layout(location = 3) out uvec4 out_material;
+const int FIRST_SURFACE_OUTPUT = 1;
+#else
+const int FIRST_SURFACE_OUTPUT = 0;
+#endif
+layout(location = FIRST_SURFACE_OUTPUT) out vec4 out_world_ao;
+layout(location = FIRST_SURFACE_OUTPUT + 1) out uvec4 out_normals;
+layout(location = FIRST_SURFACE_OUTPUT + 2) out uvec4 out_material;
 
 void main() {
     // Lamp bits and class from the values the lighting pass will unpack.
     Surface s = lit_by_lamps(quantized(fragment_surface()));
+#ifdef MATERIAL_EMISSIVE
     out_emission = vec4(fragment_emission(), 1.0);
+#endif
     out_world_ao = vec4(s.world, s.ao);
     out_normals = pack_normals(s);
     out_material = pack_material(s, light_class(s));  // pbr_deferred.glsl classes
