@@ -55,6 +55,7 @@ DEPTH_BOUNDS = "tests/runtime/test_shadow_depth_bounds.py"
 DEPTH_PLANES = "tests/runtime/test_shadow_planes.py"
 GBUFFER_PACK = "tests/runtime/test_gbuffer_pack.py"
 MATERIAL_VARIANTS = "tests/e2e/test_material_variants.py"
+DEPTH_PREPASS = "tests/e2e/test_depth_prepass.py"
 SHADOW_FILTERING = "tests/runtime/test_shadow_filtering.py"
 LAMP_BOUNDS = "tests/runtime/test_lamp_bounds.py"
 CUBE_ARRAY = "tests/runtime/test_cube_array.py"
@@ -830,6 +831,15 @@ MUTANTS = (
         "float occlusion = mr.r;",
         "float occlusion = mr.g;",
         (MATERIAL_VARIANTS,),
+    ),
+    Mutant(
+        "shading-pass-culls-back-faces-too",
+        "runtime/passes/pbr.py",
+        """        if m.double_sided:
+            self.ctx.disable(moderngl.CULL_FACE)""",
+        """        if False:
+            self.ctx.disable(moderngl.CULL_FACE)""",
+        (DEPTH_PREPASS,),
     ),
     Mutant(
         "ocean-slower-backend",

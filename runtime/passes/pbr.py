@@ -457,18 +457,22 @@ class PbrPass:
         return drawn
 
     def _depth_prepass(self, frame: Frame, drawn: list[int]) -> None:
-        """Depths of every primitive the shading pass draws, culled as it culls them."""
+        """Depths of the front faces of every primitive the shading pass draws.
+
+        Back faces are culled here even on double-sided materials: they lie behind front
+        faces except where a mesh is open or two meshes leave a crack, and there the shading
+        pass, which draws both sides with the depth test <= and depth writes, still ends with
+        the nearest surface (each nearer fragment passes and overwrites, each farther one
+        after it fails). Its picture is the one a pre-pass of both sides gives; the pre-pass
+        rasterizes half the triangles it did (every material in the cabin is double-sided).
+        """
         p = self.depth_program
         p["u_view_proj"].write(gl_bytes(frame.camera.view_proj))
         p["u_clip_plane"] = tuple(frame.clip_plane)
         # Raw glColorMask, as the mirror pass does: moderngl applies a framebuffer's mask only
         # when it believes that framebuffer bound, which raw binds elsewhere can make untrue.
         self.raw.ColorMask(0, 0, 0, 0)
+        self.ctx.enable(moderngl.CULL_FACE)
         for index in drawn:
-            prim, vao = self.primitives[index], self.depth_vaos[index]
-            if prim.material.double_sided:
-                self.ctx.disable(moderngl.CULL_FACE)
-            else:
-                self.ctx.enable(moderngl.CULL_FACE)
-            vao.render(moderngl.TRIANGLES)
+            self.depth_vaos[index].render(moderngl.TRIANGLES)
         self.raw.ColorMask(1, 1, 1, 1)
