@@ -59,7 +59,8 @@ def _stool_distance(d: np.ndarray) -> np.ndarray:
     centre, r = np.array([0.0, -0.8, 0.0]), 0.25
     b = d @ centre
     disc = b * b - (centre @ centre - r * r)
-    return np.where(disc >= 0.0, b - np.sqrt(np.maximum(disc, 0.0)), np.inf)
+    t = b - np.sqrt(np.maximum(disc, 0.0))
+    return np.where((disc >= 0.0) & (t > 0.0), t, np.inf)  # ahead of the lamp only
 
 
 def _distance(d: np.ndarray) -> np.ndarray:
