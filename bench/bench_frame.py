@@ -39,10 +39,11 @@ log = logging.getLogger(__name__)
 ROOT = Path(__file__).resolve().parent.parent
 OLD_COMMIT = "97fb1d0"
 SIZE = "1280x720"
-# CPU time with LP_NUM_THREADS=0 varies little from frame to frame, so one frame a preset
-# suffices; more rounds alternate old and new again and keep the least disturbed.
-FRAMES = int(os.environ.get("SEACABIN_BENCH_FRAMES", "1"))
-ROUNDS = int(os.environ.get("SEACABIN_BENCH_ROUNDS", "1"))
+# CPU time with LP_NUM_THREADS=0 varies little from frame to frame within a stretch, but a
+# shared machine runs whole processes up to 45% slower for minutes at a time: three rounds
+# alternate old and new and keep each side's least disturbed, two frames a preset each.
+FRAMES = int(os.environ.get("SEACABIN_BENCH_FRAMES", "2"))
+ROUNDS = int(os.environ.get("SEACABIN_BENCH_ROUNDS", "3"))
 CACHE = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "seacabin-bench"
 
 
