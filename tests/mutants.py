@@ -56,6 +56,7 @@ DEPTH_PLANES = "tests/runtime/test_shadow_planes.py"
 GBUFFER_PACK = "tests/runtime/test_gbuffer_pack.py"
 MATERIAL_VARIANTS = "tests/e2e/test_material_variants.py"
 DEPTH_PREPASS = "tests/e2e/test_depth_prepass.py"
+OCEAN_CULLING = "tests/e2e/test_ocean_culling.py"
 SHADOW_FILTERING = "tests/runtime/test_shadow_filtering.py"
 LAMP_BOUNDS = "tests/runtime/test_lamp_bounds.py"
 CUBE_ARRAY = "tests/runtime/test_cube_array.py"
@@ -253,7 +254,7 @@ MUTANTS = (
     Mutant(
         "ao-ignored",
         "runtime/shaders/pbr.glsl",
-        "s.ao = 1.0 + u_occlusion_strength * (texture(occlusion_tex, v_uv).r - 1.0);",
+        "s.ao = 1.0 + u_occlusion_strength * (occlusion - 1.0);",
         "s.ao = 1.0;",
         (SHADING,),
     ),
@@ -520,8 +521,8 @@ MUTANTS = (
     Mutant(
         "debug-emission-in-every-view",
         "runtime/passes/pbr.py",
-        'p["u_emissive"] = tuple(np.asarray(m.emissive) * view.emissive)',
-        'p["u_emissive"] = tuple(m.emissive)',
+        'set_uniform(p, "u_emissive", tuple(np.asarray(m.emissive) * view.emissive))',
+        'set_uniform(p, "u_emissive", tuple(m.emissive))',
         (f"{DEBUG_VIEWS}::test_lights_sum_to_the_frame_cabin",),
     ),
     Mutant(
@@ -840,6 +841,27 @@ MUTANTS = (
         """        if False:
             self.ctx.disable(moderngl.CULL_FACE)""",
         (DEPTH_PREPASS,),
+    ),
+    Mutant(
+        "ocean-tiles-culled-at-level-0-size",
+        "runtime/ocean/tiles.py",
+        "side = (self.layout.quads << tiles[:, 2].astype(np.int64)) * unit",
+        "side = self.layout.quads * unit + 0 * tiles[:, 2]",
+        (OCEAN_CULLING,),
+    ),
+    Mutant(
+        "ocean-tiles-culled-by-the-negative-vertex",
+        "runtime/ocean/tiles.py",
+        "corner = np.where(planes[None, :, :3] >= 0.0, hi[:, None, :], lo[:, None, :])",
+        "corner = np.where(planes[None, :, :3] >= 0.0, lo[:, None, :], hi[:, None, :])",
+        (OCEAN_CULLING,),
+    ),
+    Mutant(
+        "ocean-displacement-unbounded",
+        "runtime/ocean/__init__.py",
+        "return abs(self.choppiness) * total, total",
+        "return 0.0, 0.0",
+        (OCEAN_CULLING,),
     ),
     Mutant(
         "ocean-slower-backend",

@@ -35,6 +35,15 @@ class OceanSpectrum:
     def cascades(self) -> int:
         return int(self.h0.shape[0])
 
+    def displacement_bound(self) -> tuple[float, float]:
+        """Metres no displaced vertex moves from its lattice point, (across, up), at any time:
+        |h(k, t)| <= |h0(k)| + |h0(-k)| (Tessendorf eq. 26), the height is a sum of those
+        over k and the cascades, and each horizontal component lambda times a sum of the same
+        times |k_x| / |k| <= 1 (eq. 29); a mip level's average lies within them too."""
+        h0 = self.h0.astype(np.float64)
+        total = float((np.hypot(h0[..., 0], h0[..., 1]) + np.hypot(h0[..., 2], h0[..., 3])).sum())
+        return abs(self.choppiness) * total, total
+
     def wavevectors(self, cascade: int) -> tuple[np.ndarray, np.ndarray]:
         """(kx, kz) in rad/m for one cascade, (N, N) float64."""
         n = self.n

@@ -161,9 +161,28 @@ class OceanTiles:
         corner = level_corners(TileLayout(self.layout.quads, self.layout.unit, 1), camera_xz)[0]
         if corner != self._corner:
             self.tiles = instances(self.layout, camera_xz)
-            self.instance_buffer.orphan(self.max_tiles * 16)
-            self.instance_buffer.write(self.tiles.tobytes())
             self._corner = corner
+
+    def upload(self, planes: np.ndarray | None, level: float, bound: tuple[float, float]) -> int:
+        """Write the tiles to draw into the instance buffer and return how many: those whose
+        box (their square at sea level, grown by `bound`, the displacement's (across, up)
+        limit) is not wholly outside one of the frustum `planes`; every tile without planes.
+        Tiles left out have no vertex in the view, so the frame is the same."""
+        tiles = self.tiles
+        if planes is not None and len(tiles):
+            unit, across, up = self.layout.unit, bound[0], bound[1]
+            side = (self.layout.quads << tiles[:, 2].astype(np.int64)) * unit
+            x0, z0 = tiles[:, 0] * unit, tiles[:, 1] * unit
+            lo = np.stack([x0 - across, np.full(len(tiles), level - up), z0 - across], 1)
+            hi = np.stack(
+                [x0 + side + across, np.full(len(tiles), level + up), z0 + side + across], 1
+            )
+            corner = np.where(planes[None, :, :3] >= 0.0, hi[:, None, :], lo[:, None, :])
+            outside = (np.einsum("tij,ij->ti", corner, planes[:, :3]) + planes[:, 3] < 0.0).any(1)
+            tiles = tiles[~outside]
+        self.instance_buffer.orphan(self.max_tiles * 16)
+        self.instance_buffer.write(np.ascontiguousarray(tiles, np.int32).tobytes())
+        return len(tiles)
 
     def vertex_array(self, program, indexed: bool = True):
         content = [

@@ -15,6 +15,7 @@ from statistics import NormalDist
 import moderngl
 import numpy as np
 
+from ..culling import frustum_planes
 from ..frame import Frame, Settings
 from ..gl import is_software_rasterizer
 from ..glsl import ProgramCache, set_uniform
@@ -139,6 +140,8 @@ class OceanPass:
         self.baked = ocean.spectrum
         self.spectrum = self.baked  # the baked one under the runtime controls (see apply)
         self.controls: tuple[float, float | None] = (1.0, None)  # (amplitude, choppiness)
+        self._bound_of: OceanSpectrum | None = None  # the spectrum _bound was taken from
+        self._bound = (0.0, 0.0)
         self._baked_lost: np.ndarray | None = None
         if self.spectrum.cascades > MAX_CASCADES:
             raise ValueError(f"{self.spectrum.cascades} ocean cascades, at most {MAX_CASCADES}")
@@ -258,6 +261,11 @@ class OceanPass:
         ctx, p, cam = self.ctx, self.program, frame.camera
         position = np.asarray(cam.position, np.float64)
         self.tiles.follow(position[[0, 2]])
+        # Fast paths: only the tiles whose displaced vertices can reach the view.
+        planes = frustum_planes(cam.view_proj) if settings.fast_paths else None
+        if self._bound_of is not self.spectrum:
+            self._bound, self._bound_of = self.spectrum.displacement_bound(), self.spectrum
+        count = self.tiles.upload(planes, self.level, self._bound)
         p["u_view_proj"].write(gl_bytes(cam.view_proj))
         set_uniform(p, "u_camera", tuple(float(x) for x in position))
         set_uniform(p, "u_clip_plane", tuple(float(x) for x in frame.clip_plane))
@@ -283,7 +291,7 @@ class OceanPass:
         ctx.front_face = "cw" if frame.mirrored else "ccw"
         ctx.wireframe = bool(settings.ocean_wireframe)
         try:
-            self.vao.render(moderngl.TRIANGLES, instances=len(self.tiles.tiles))
+            self.vao.render(moderngl.TRIANGLES, instances=count)
         finally:
             ctx.wireframe = False
             ctx.front_face = front_face

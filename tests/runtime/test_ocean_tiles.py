@@ -110,7 +110,8 @@ def test_displaced_borders_coincide_on_the_gpu(gl, tmp_path):
     ocean.update(1.3)
     fbo = ctx.framebuffer([ctx.texture(size, 4, dtype="f2")])
     fbo.use()
-    ocean.draw(Frame(cam, 1.3, Settings(), size[0], size[1]))  # sets the per-frame uniforms
+    # Sets the per-frame uniforms; fast paths off: every tile in the instance buffer, unculled.
+    ocean.draw(Frame(cam, 1.3, Settings(fast_paths=False), size[0], size[1]))
     tf = programs.program("ocean_surface.glsl", None, varyings=["v_world", "v_lattice"])
     for name in ocean.program:  # the same uniform values as the pass's own draw
         member = ocean.program[name]
