@@ -8,8 +8,8 @@
 //   g_material   RGBA32UI  base colour (unorm16), lightmap E / pi (half floats), and the bits:
 //                          lamp mask (0-7), light class (8-10), lightmapped (11)
 // Unit vectors keep about 3e-5 rad, colours 1/65535, the lightmap 11 bits: below what an
-// 8-bit frame shows. pbr.glsl lights (and classifies) the unpacked values, so the light
-// classes and lamp bits agree with what the lighting pass reads.
+// 8-bit frame shows. pbr.glsl classifies the unpacked values and sets the lamp bits from
+// them (with_light_bits), so they agree with what the lighting pass reads.
 #ifndef GBUFFER_PACK_GLSL
 #define GBUFFER_PACK_GLSL
 #include "pbr_lighting.glsl"
@@ -47,32 +47,23 @@ vec3 face_direction(Surface s) {
     return dot(s.face, s.face) > 0.0 ? normalize(s.face) : s.Ng;
 }
 
-// The values the lighting pass will read: pack, then unpack.
-Surface quantized(Surface s) {
-    s.N = unpack_unit(pack_unit(s.N));
-    s.Ng = unpack_unit(pack_unit(s.Ng));
-    s.face = unpack_unit(pack_unit(face_direction(s)));
-    vec2 rm = unpackUnorm2x16(packUnorm2x16(vec2(s.roughness, s.metallic)));
-    s.roughness = rm.x;
-    s.metallic = rm.y;
-    s.base = vec3(unpackUnorm2x16(packUnorm2x16(s.base.rg)),
-                  unpackUnorm2x16(packUnorm2x16(vec2(s.base.b, 0.0))).x);
-    s.lightmap = vec3(unpackHalf2x16(packHalf2x16(s.lightmap.rg)),
-                      unpackHalf2x16(packHalf2x16(vec2(s.lightmap.b, 0.0))).x);
-    return s;
-}
-
 uvec4 pack_normals(Surface s) {
     return uvec4(pack_unit(s.N), pack_unit(s.Ng), pack_unit(face_direction(s)),
                  packUnorm2x16(vec2(s.roughness, s.metallic)));
 }
 
+// The lamp mask and light class added to a packed material that has none yet.
+uvec4 with_light_bits(uvec4 material, int lamp_mask, int light_class) {
+    uint bits = uint(lamp_mask & 0xFF) | (uint(light_class & 7) << 8);
+    return uvec4(material.xyz, material.w | (bits << 16));
+}
+
 uvec4 pack_material(Surface s, int light_class) {
-    uint bits = uint(s.lamp_mask & 0xFF) | (uint(light_class & 7) << 8)
-              | (s.has_lightmap ? 1u << 11 : 0u);
-    return uvec4(packUnorm2x16(s.base.rg), packUnorm2x16(vec2(s.base.b, 0.0)),
-                 packHalf2x16(s.lightmap.rg),
-                 (packHalf2x16(vec2(s.lightmap.b, 0.0)) & 0xFFFFu) | (bits << 16));
+    uint lightmapped = s.has_lightmap ? 1u << 27 : 0u;  // bit 11 of the bits
+    uvec4 material = uvec4(packUnorm2x16(s.base.rg), packUnorm2x16(vec2(s.base.b, 0.0)),
+                           packHalf2x16(s.lightmap.rg),
+                           (packHalf2x16(vec2(s.lightmap.b, 0.0)) & 0xFFFFu) | lightmapped);
+    return with_light_bits(material, s.lamp_mask, light_class);
 }
 
 int packed_light_class(uvec4 material) {

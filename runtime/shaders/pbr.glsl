@@ -127,14 +127,16 @@ layout(location = FIRST_SURFACE_OUTPUT + 1) out uvec4 out_normals;
 layout(location = FIRST_SURFACE_OUTPUT + 2) out uvec4 out_material;
 
 void main() {
-    // Lamp bits and class from the values the lighting pass will unpack.
-    Surface s = lit_by_lamps(quantized(fragment_surface()));
+    Surface s = fragment_surface();  // no lamp bits yet: packed as 0
 #ifdef MATERIAL_EMISSIVE
     out_emission = vec4(fragment_emission(), 1.0);
 #endif
     out_world_ao = vec4(s.world, s.ao);
     out_normals = pack_normals(s);
-    out_material = pack_material(s, light_class(s));  // pbr_deferred.glsl classes
+    uvec4 material = pack_material(s, 0);
+    // Lamp bits and class (pbr_deferred.glsl) from the values the lighting pass will unpack.
+    Surface stored = lit_by_lamps(unpack_surface(out_world_ao, out_normals, material));
+    out_material = with_light_bits(material, stored.lamp_mask, light_class(stored));
 }
 #else
 layout(location = 0) out vec4 out_color;

@@ -164,15 +164,19 @@ def slab_scene(ctx, tmp_path_factory):
     """A 3 cm slab lying on the ground: the light sees its top face only 3 cm / sin(elevation)
     above the ground just past its shadow-side edge, so biases that large would detach its
     whole shadow (peter-panning)."""
-    sun = sun_toward(40.0, 200.0)
-    mesh, base, shadow_pts = box_geometry(sun, SLAB)
+    return _lying_on_the_ground(ctx, tmp_path_factory, "slab", sun_toward(40.0, 200.0), SLAB, 0.8)
+
+
+def _lying_on_the_ground(ctx, tmp_path_factory, name, sun, params, half):
+    """A flat box on the ground under `sun`, seen from above over `half` metres."""
+    mesh, base, shadow_pts = box_geometry(sun, params)
     root = bake_set(
-        tmp_path_factory.mktemp("slab"),
+        tmp_path_factory.mktemp(name),
         [plane("Ground", 8.0), mesh],
         markers(sun, ((-1.5, -0.1, -1.5), (1.5, 0.5, 1.5)), angle=0.02),
         MAP,
     )
-    return TopDown(ctx, root, half=0.8), sun, base, shadow_pts
+    return TopDown(ctx, root, half=half), sun, base, shadow_pts
 
 
 def contact_gaps(view: TopDown, vis: np.ndarray, sun: np.ndarray, base, height: float) -> list:
@@ -327,15 +331,8 @@ def test_no_shadow_step_means_unshadowed(ctx, tmp_path):
 def sheet_scene(ctx, tmp_path_factory):
     """A 1.5 cm sheet on the ground, the sun low and at an angle to the map's axes: a step of a
     few texels' depth, which the depth planes' bounds must tell from the ground's own slope."""
-    sun = sun_toward(20.0, 215.0)
-    mesh, base, shadow_pts = box_geometry(sun, dict(SLAB, size=(0.8, 0.015, 0.5)))
-    root = bake_set(
-        tmp_path_factory.mktemp("sheet"),
-        [plane("Ground", 8.0), mesh],
-        markers(sun, ((-1.5, -0.1, -1.5), (1.5, 0.5, 1.5)), angle=0.02),
-        MAP,
-    )
-    return TopDown(ctx, root, half=0.6), sun, base, shadow_pts
+    sheet = dict(SLAB, size=(0.8, 0.015, 0.5))
+    return _lying_on_the_ground(ctx, tmp_path_factory, "sheet", sun_toward(20.0, 215.0), sheet, 0.6)
 
 
 @pytest.mark.parametrize("mode", ["pcf", "pcss"])
