@@ -1,9 +1,10 @@
 """runtime.gpu_timers.PassTimers against the wall clock. On a GPU a GL_TIME_ELAPSED query
 cannot exceed the CPU time from issuing the work to glFinish (tolerance 5% + 1 ms); on any
-driver it grows with the work (8x the shader loop gives more than 3x the time; llvmpipe is
-not exactly linear). Nested scopes are reported exclusively under their path with either
-clock, without nesting GL queries (a GL error); the finish clock charges each scope with its
-own work, and its exclusive times add up to the frame's wall time (within 10% + 2 ms)."""
+driver it grows with the work (32x the shader loop gives more than 3x the time: llvmpipe's
+query is far from linear, 8x gave 3.0-8.6x under load). Nested scopes are reported
+exclusively under their path with either clock, without nesting GL queries (a GL error); the
+finish clock charges each scope with its own work, and its exclusive times add up to the
+frame's wall time (within 10% + 2 ms)."""
 
 from __future__ import annotations
 
@@ -57,8 +58,8 @@ def _measure(ctx, timers: PassTimers, draw, iters: int, frames: int = 4) -> tupl
 def test_elapsed_is_bounded_by_wall_clock_and_grows_with_work(gl_ctx, busy):
     timers = PassTimers(gl_ctx, clock="query")
     busy(10)  # compile and warm up outside the measurement
-    small, small_wall = _measure(gl_ctx, timers, busy, 200)
-    large, large_wall = _measure(gl_ctx, timers, busy, 1600)
+    small, small_wall = _measure(gl_ctx, timers, busy, 100)
+    large, large_wall = _measure(gl_ctx, timers, busy, 3200)
     assert 0 < small and 0 < large and large > 3.0 * small, (small, large)
     if default_clock(gl_ctx) == "query":
         # A GPU's query lies inside the wall interval. llvmpipe's does not promise that: its
