@@ -21,6 +21,30 @@ def frustum_planes(view_proj: np.ndarray) -> np.ndarray:
     return np.array(rows)
 
 
+def scissor_matrix(rect: tuple[int, int, int, int], size: tuple[int, int]) -> np.ndarray:
+    """4x4 clip-space map that takes the pixel rectangle (x, y, w, h) of a `size` frame onto
+    the whole of NDC x and y: its frustum planes (frustum_planes of this times view_proj) are
+    those of the view through that rectangle alone."""
+    x, y, w, h = rect
+    width, height = size
+    lo = np.array([2.0 * x / width - 1.0, 2.0 * y / height - 1.0])
+    hi = np.array([2.0 * (x + w) / width - 1.0, 2.0 * (y + h) / height - 1.0])
+    m = np.eye(4)
+    m[[0, 1], [0, 1]] = 2.0 / (hi - lo)
+    m[[0, 1], 3] = -(hi + lo) / (hi - lo)
+    return m
+
+
+def view_planes(view_proj: np.ndarray, scissor, size, clip_plane) -> np.ndarray:
+    """The planes a draw's geometry must be inside of to reach the frame: the view frustum,
+    narrowed to the `scissor` rectangle (pixels; None: the whole frame of `size`), and the
+    user clip plane (inside where a x + b y + c z + d >= 0, as the frustum's)."""
+    m = np.asarray(view_proj, np.float64)
+    if scissor is not None:
+        m = scissor_matrix(scissor, size) @ m
+    return np.vstack([frustum_planes(m), np.asarray(clip_plane, np.float64)[None]])
+
+
 def box_outside_planes(planes: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
     """True when the box [lo, hi] lies wholly on the outer side of one of the planes: the box
     corner farthest along the plane's normal (the "positive vertex") is outside it."""

@@ -13,6 +13,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from .culling import view_planes
+
 
 @dataclass(frozen=True)
 class Camera:
@@ -66,6 +68,20 @@ class Frame:
     # World-space plane (a, b, c, d): geometry with a*x+b*y+c*z+d < 0 is clipped (mirror pass).
     clip_plane: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 0.0, 1.0]))
     mirrored: bool = False  # winding is flipped: cull front faces instead of back faces
+    # Pixel rectangle (x, y, w, h) the draws are scissored to (the mirror's on screen), None
+    # for the whole frame: culling keeps only what can reach it (runtime/culling.py).
+    scissor: tuple[int, int, int, int] | None = None
 
-    def with_camera(self, camera: Camera, clip_plane, mirrored: bool) -> Frame:
-        return replace(self, camera=camera, clip_plane=np.asarray(clip_plane), mirrored=mirrored)
+    def with_camera(self, camera: Camera, clip_plane, mirrored: bool, scissor=None) -> Frame:
+        return replace(
+            self,
+            camera=camera,
+            clip_plane=np.asarray(clip_plane),
+            mirrored=mirrored,
+            scissor=scissor,
+        )
+
+    def cull_planes(self) -> np.ndarray:
+        """The planes geometry must be inside of to reach this frame's pixels."""
+        size = (self.width, self.height)
+        return view_planes(self.camera.view_proj, self.scissor, size, self.clip_plane)

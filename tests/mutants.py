@@ -611,10 +611,17 @@ MUTANTS = (
     ),
     Mutant(
         "cull-transposed-matrix",
-        "runtime/passes/pbr.py",
-        "planes = frustum_planes(frame.camera.view_proj) if",
-        "planes = frustum_planes(frame.camera.view_proj.T) if",
+        "runtime/culling.py",
+        "    m = np.asarray(view_proj, np.float64)\n    if scissor",
+        "    m = np.asarray(view_proj, np.float64).T\n    if scissor",
         (FAST_PATHS,),
+    ),
+    Mutant(
+        "cull-scissor-ignored",
+        "runtime/culling.py",
+        "        m = scissor_matrix(scissor, size) @ m",
+        "        m = m",
+        (CULLING,),
     ),
     Mutant(
         "probe-box-without-fade",

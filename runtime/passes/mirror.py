@@ -11,7 +11,8 @@ Per mirror, with the main view already in the HDR target (colour, depth):
 4. the reflection: Renderer.draw_scene from the reflected camera, view' = view . R with
    R = I - 2 n n^T about the plane (a reflection, det -1, hence the flipped winding,
    frame.mirrored), geometry behind the plane removed by gl_ClipDistance[0] = plane . x
-   (frame.clip_plane), stencil EQUAL ref, scissored to the mirror's screen rectangle;
+   (frame.clip_plane), stencil EQUAL ref, scissored to the mirror's screen rectangle
+   (frame.scissor: the reflected draws are culled against the frustum through it);
 5. the glass: the mirror mesh again, blending dst * R_glass(angle) (mirror_glass.glsl) and
    writing the mirror's own depth back, so that later mirrors depth-test against the main view.
 
@@ -190,9 +191,10 @@ class MirrorPass:
     def _vao(self, program, vbo, ibo) -> moderngl.VertexArray:
         return self.ctx.vertex_array(program, [(vbo, _POSITION_ONLY, "in_position")], ibo)
 
-    def reflected_frame(self, frame: Frame, mirror: dict) -> Frame:
+    def reflected_frame(self, frame: Frame, mirror: dict, rect=None) -> Frame:
+        """The frame seen in `mirror`, scissored to its screen rectangle `rect` (pixels)."""
         camera = reflected_camera(frame.camera, mirror["plane"])
-        return frame.with_camera(camera, mirror["plane"], mirrored=True)
+        return frame.with_camera(camera, mirror["plane"], mirrored=True, scissor=rect)
 
     def draw(self, frame: Frame) -> None:
         """Expects the main view in the bound target and GL_CLIP_DISTANCE0 disabled."""
@@ -247,7 +249,7 @@ class MirrorPass:
         # 4. the reflected scene
         ctx.depth_func = "<"
         raw.Enable(GL_CLIP_DISTANCE0)
-        self.draw_scene(self.reflected_frame(frame, mirror))
+        self.draw_scene(self.reflected_frame(frame, mirror, rect))
         raw.Disable(GL_CLIP_DISTANCE0)
 
         # 5. glass: dst * R, and the mirror's depth back

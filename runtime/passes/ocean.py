@@ -15,7 +15,6 @@ from statistics import NormalDist
 import moderngl
 import numpy as np
 
-from ..culling import frustum_planes
 from ..frame import Frame, Settings
 from ..gl import is_software_rasterizer
 from ..glsl import ProgramCache, set_uniform
@@ -262,7 +261,7 @@ class OceanPass:
         position = np.asarray(cam.position, np.float64)
         self.tiles.follow(position[[0, 2]])
         # Fast paths: only the tiles whose displaced vertices can reach the view.
-        planes = frustum_planes(cam.view_proj) if settings.fast_paths else None
+        planes = frame.cull_planes() if settings.fast_paths else None
         if self._bound_of is not self.spectrum:
             self._bound, self._bound_of = self.spectrum.displacement_bound(), self.spectrum
         count = self.tiles.upload(planes, self.level, self._bound)

@@ -17,7 +17,7 @@ import moderngl
 import numpy as np
 
 from ..cube_array import set_array_sampler
-from ..culling import box_outside_planes, frustum_planes, lamp_mask
+from ..culling import box_outside_planes, lamp_mask
 from ..debug_views import ALL_LAMPS, DebugView, find
 from ..environment import MAX_PROBES, SKY_LAYER, Lighting
 from ..frame import Frame
@@ -445,8 +445,9 @@ class PbrPass:
 
     def _drawn(self, frame: Frame) -> list[int]:
         """Indices of the primitives this view draws: a reflected view leaves mirrors out, and
-        (with Settings.fast_paths) boxes wholly outside the view frustum are culled."""
-        planes = frustum_planes(frame.camera.view_proj) if frame.settings.fast_paths else None
+        (with Settings.fast_paths) boxes wholly outside the view frustum (narrowed to the
+        frame's scissor, behind its clip plane) are culled."""
+        planes = frame.cull_planes() if frame.settings.fast_paths else None
         drawn = []
         for index, prim in enumerate(self.primitives):
             if frame.mirrored and prim.is_mirror:

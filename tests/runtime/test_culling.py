@@ -10,7 +10,13 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from seacabin.runtime.culling import box_outside_cone, box_outside_planes, frustum_planes, lamp_mask
+from seacabin.runtime.culling import (
+    box_outside_cone,
+    box_outside_planes,
+    frustum_planes,
+    lamp_mask,
+    view_planes,
+)
 from seacabin.runtime.mathutil import look_at, perspective
 
 RNG = np.random.default_rng(16)
@@ -54,6 +60,50 @@ def test_frustum_culls_only_invisible_boxes(mirrored):
             kept_invisible += 1
     assert culled > 200, f"only {culled} of 600 boxes culled"
     print(f"culled {culled}, kept though invisible {kept_invisible} (conservative)")  # noqa: T201
+
+
+def _in_rect(view_proj, points, rect, size):
+    """Samples that land inside the pixel rectangle (x, y, w, h) of a `size` frame."""
+    clip = np.hstack([points, np.ones((len(points), 1))]) @ view_proj.T
+    inside = _inside_clip(view_proj, points)
+    pixel = (clip[:, :2] / np.where(clip[:, 3:4] > 0, clip[:, 3:4], 1.0) * 0.5 + 0.5) * size
+    x, y, w, h = rect
+    in_rect = (pixel[:, 0] >= x) & (pixel[:, 0] <= x + w) & (pixel[:, 1] >= y)
+    return inside & in_rect & (pixel[:, 1] <= y + h)
+
+
+def test_scissored_view_culls_only_boxes_outside_its_rectangle_or_clip_plane():
+    """The mirror's reflected view: the frustum through its screen rectangle, minus what its
+    clip plane removes. A box with a sample inside the rectangle and in front of the plane is
+    never culled; many boxes the whole frustum keeps are culled by the rectangle, and many by
+    the plane."""
+    eye, target = np.array([1.0, 2.0, 3.0]), np.array([4.0, 1.5, -6.0])
+    view = look_at(eye, target) @ np.diag([1.0, -1.0, 1.0, 1.0])
+    view_proj = perspective(np.radians(60), 16 / 9, 0.1, 40.0) @ view
+    size, rect = (1280, 720), (700, 100, 300, 250)
+    clip_plane = np.array([-0.3, 0.0, 1.0, 5.22])  # across the view 8 m out; the eye side kept
+    planes = view_planes(view_proj, rect, size, clip_plane)
+    whole = view_planes(view_proj, None, size, (0.0, 0.0, 0.0, 1.0))
+    unscissored = view_planes(view_proj, None, size, clip_plane)
+    forward = (target - eye) / np.linalg.norm(target - eye)
+    visible = by_rect = by_plane = 0
+    for _ in range(800):  # boxes strewn along the view, where the culling has to decide
+        centre = eye + forward * RNG.uniform(0.5, 16.0) + RNG.uniform(-5.0, 5.0, 3)
+        half = RNG.uniform(0.05, 2.0, 3)
+        lo, hi = centre - half, centre + half
+        points = _samples(lo, hi)
+        points = points[points @ clip_plane[:3] + clip_plane[3] >= 0.0]
+        seen = bool(_in_rect(view_proj, points, rect, size).any())
+        visible += seen
+        if box_outside_planes(planes, lo, hi):
+            assert not seen, f"box {lo} {hi} culled but a sample of it reaches the rectangle"
+            by_rect += not box_outside_planes(unscissored, lo, hi)
+        cut = box_outside_planes(unscissored, lo, hi)
+        by_plane += cut and not box_outside_planes(whole, lo, hi)
+    assert visible > 50, f"only {visible} boxes reach the rectangle: the test decides nothing"
+    assert by_rect > 100, f"only {by_rect} boxes culled by the rectangle alone"
+    assert by_plane > 50, f"only {by_plane} boxes culled by the clip plane alone"
+    assert np.allclose(whole[:6], frustum_planes(view_proj))
 
 
 def _in_cone(points, apex, axis, cos_outer):

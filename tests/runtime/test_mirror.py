@@ -298,8 +298,8 @@ def test_object_behind_mirror_never_reflected(gl, monkeypatch):
     monkeypatch.setattr(
         mirror,
         "reflected_frame",
-        lambda frame, m: original(frame, m).with_camera(
-            original(frame, m).camera, [0.0, 0.0, 0.0, 1.0], mirrored=True
+        lambda frame, m, rect=None: original(frame, m, rect).with_camera(
+            original(frame, m, rect).camera, [0.0, 0.0, 0.0, 1.0], mirrored=True, scissor=rect
         ),
     )
     eye, target, near = CAMERAS["preset"]
