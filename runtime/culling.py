@@ -35,7 +35,12 @@ def scissor_matrix(rect: tuple[int, int, int, int], size: tuple[int, int]) -> np
     return m
 
 
-def view_planes(view_proj: np.ndarray, scissor, size, clip_plane) -> np.ndarray:
+def view_planes(
+    view_proj: np.ndarray,
+    scissor: tuple[int, int, int, int] | None,
+    size: tuple[int, int],
+    clip_plane,
+) -> np.ndarray:
     """The planes a draw's geometry must be inside of to reach the frame: the view frustum,
     narrowed to the `scissor` rectangle (pixels; None: the whole frame of `size`), and the
     user clip plane (inside where a x + b y + c z + d >= 0, as the frustum's)."""

@@ -72,7 +72,13 @@ class Frame:
     # for the whole frame: culling keeps only what can reach it (runtime/culling.py).
     scissor: tuple[int, int, int, int] | None = None
 
-    def with_camera(self, camera: Camera, clip_plane, mirrored: bool, scissor=None) -> Frame:
+    def with_camera(
+        self,
+        camera: Camera,
+        clip_plane,
+        mirrored: bool,
+        scissor: tuple[int, int, int, int] | None = None,
+    ) -> Frame:
         return replace(
             self,
             camera=camera,

@@ -191,7 +191,9 @@ class MirrorPass:
     def _vao(self, program, vbo, ibo) -> moderngl.VertexArray:
         return self.ctx.vertex_array(program, [(vbo, _POSITION_ONLY, "in_position")], ibo)
 
-    def reflected_frame(self, frame: Frame, mirror: dict, rect=None) -> Frame:
+    def reflected_frame(
+        self, frame: Frame, mirror: dict, rect: tuple[int, int, int, int] | None = None
+    ) -> Frame:
         """The frame seen in `mirror`, scissored to its screen rectangle `rect` (pixels)."""
         camera = reflected_camera(frame.camera, mirror["plane"])
         return frame.with_camera(camera, mirror["plane"], mirrored=True, scissor=rect)

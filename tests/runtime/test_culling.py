@@ -95,10 +95,10 @@ def test_scissored_view_culls_only_boxes_outside_its_rectangle_or_clip_plane():
         points = points[points @ clip_plane[:3] + clip_plane[3] >= 0.0]
         seen = bool(_in_rect(view_proj, points, rect, size).any())
         visible += seen
+        cut = box_outside_planes(unscissored, lo, hi)  # by the whole frustum or the plane
         if box_outside_planes(planes, lo, hi):
             assert not seen, f"box {lo} {hi} culled but a sample of it reaches the rectangle"
-            by_rect += not box_outside_planes(unscissored, lo, hi)
-        cut = box_outside_planes(unscissored, lo, hi)
+            by_rect += not cut
         by_plane += cut and not box_outside_planes(whole, lo, hi)
     assert visible > 50, f"only {visible} boxes reach the rectangle: the test decides nothing"
     assert by_rect > 100, f"only {by_rect} boxes culled by the rectangle alone"
