@@ -10,8 +10,10 @@ from __future__ import annotations
 import os
 import signal
 import threading
+import time
 from pathlib import Path
 
+import psutil
 from distributed import WorkerPlugin
 
 
@@ -25,15 +27,38 @@ def _first(marker: Path) -> bool:
 
 
 class KillWorkerOnce(WorkerPlugin):
-    """SIGKILL the worker process `after` seconds into the first task whose key starts with
-    `prefix`: its Blender child dies with it (PR_SET_PDEATHSIG), mid-render."""
+    """SIGKILL the worker process while the first task whose key starts with `prefix` has its
+    Blender child running: the child dies with it (PR_SET_PDEATHSIG), mid-render.
 
-    def __init__(self, prefix: str, marker: Path, after: float = 1.5) -> None:
-        self.prefix, self.marker, self.after = prefix, Path(marker), after
+    The kill waits for the child itself, not for a time: a small render can be over in less
+    than any fixed delay on a fast machine, and a kill after the task would test nothing."""
+
+    def __init__(self, prefix: str, marker: Path, poll: float = 0.02) -> None:
+        self.prefix, self.marker, self.poll = prefix, Path(marker), poll
+        self.executing: set = set()  # this worker's tasks of `prefix` now running
 
     def transition(self, key, start, finish, **kwargs) -> None:
-        if finish == "executing" and str(key).startswith(self.prefix) and _first(self.marker):
-            threading.Timer(self.after, os.kill, (os.getpid(), signal.SIGKILL)).start()
+        if not str(key).startswith(self.prefix):
+            return
+        if finish == "executing":
+            self.executing.add(key)
+            threading.Thread(target=self._kill_during, args=(key,), daemon=True).start()
+        else:
+            self.executing.discard(key)
+
+    def _kill_during(self, key) -> None:
+        me = psutil.Process()
+        while key in self.executing and not self.marker.exists():
+            if any(_is_blender_child(c) for c in me.children()) and _first(self.marker):
+                os.kill(os.getpid(), signal.SIGKILL)
+            time.sleep(self.poll)
+
+
+def _is_blender_child(proc: psutil.Process) -> bool:
+    try:
+        return any("blender_scripts" in part for part in proc.cmdline())
+    except psutil.Error:  # it ended while we looked
+        return False
 
 
 class CorruptResultOnce(WorkerPlugin):
