@@ -11,11 +11,12 @@ imports its defaults need (and --help) stay cheap for the others.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
 import signal
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -186,8 +187,6 @@ def _env_arguments(p: argparse.ArgumentParser) -> None:
 
 def _env(args: argparse.Namespace) -> int:
     """Bake one panorama into an IBL set. Bad input raises BakeError."""
-    from rich.progress import Progress
-
     from seacabin.runtime.gl import create_headless_context
 
     from .ibl import cubemap
@@ -204,22 +203,29 @@ def _env(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     faces = cubemap.equirect_to_cube(cubemap.read_panorama(args.panorama), args.size)
     ctx = create_headless_context()
-    bar = Progress(transient=True)
-    task = bar.add_task("prefiltering", total=1.0)
     try:
-        with bar:
-            info = write_ibl_set(
-                ctx,
-                faces,
-                args.out,
-                EnvOptions(args.size, args.samples),
-                lambda fraction: bar.update(task, completed=fraction),
-            )
+        with _env_progress() as progress:
+            options = EnvOptions(args.size, args.samples)
+            info = write_ibl_set(ctx, faces, args.out, options, progress)
     finally:
         ctx.release()
     seconds = time.perf_counter() - t0
     log.info("wrote %s to %s in %.1f s", ", ".join(info["files"]), args.out, seconds)
     return 0
+
+
+@contextlib.contextmanager
+def _env_progress() -> Iterator[Callable[[float], None]]:
+    """A prefiltering bar on a terminal; elsewhere (a script, a log) none, and rich.progress
+    (30 ms of the command's start-up) is not imported."""
+    if not sys.stderr.isatty():
+        yield lambda fraction: None
+        return
+    from rich.progress import Progress
+
+    with Progress(transient=True) as bar:
+        task = bar.add_task("prefiltering", total=1.0)
+        yield lambda fraction: bar.update(task, completed=fraction)
 
 
 def env_main(argv: list[str]) -> int:
