@@ -42,9 +42,9 @@ BASELINE_COMMIT = "701b05e"
 # between the previous step's end and its own (a pipeline may announce several steps as
 # running before it runs the first).
 CHILD = r"""
-import json, logging, resource, sys, time
+import importlib, json, logging, resource, sys, time
 from pathlib import Path
-import seacabin.bake.pipeline as pipeline
+pipeline = importlib.import_module(sys.argv[5])
 
 logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
 
@@ -72,8 +72,9 @@ def _bake_in_process(code_root: Path, profile: str, baked_root: Path) -> dict:
     out = baked_root.parent / f"{baked_root.name}.json"
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    cmd = [sys.executable, "-c", CHILD, str(BLEND), str(baked_root), profile, str(out)]
-    env = dict(os.environ, PYTHONPATH=str(code_root))
+    path, module = _importable(code_root, baked_root.parent / f"{baked_root.name}-imports")
+    cmd = [sys.executable, "-c", CHILD, str(BLEND), str(baked_root), profile, str(out), module]
+    env = dict(os.environ, PYTHONPATH=str(path))
     proc = subprocess.run(cmd, cwd=code_root, env=env, capture_output=True, text=True)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -85,6 +86,24 @@ def _bake_in_process(code_root: Path, profile: str, baked_root: Path) -> dict:
         raise RuntimeError(f"the bake ran {result['code']}, not the code under {code_root}")
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     return {"wall": wall, "cpu": cpu, "steps": result["steps"]}
+
+
+def _importable(code_root: Path, shim: Path) -> tuple[Path, str]:
+    """The PYTHONPATH and module name under which code_root's own pipeline imports.
+
+    A tree that installs its folders as seacabin.bake, seacabin.runtime, ... (pyproject's
+    package-dir) is reached through a `seacabin` package of links to them, which sys.path
+    finds before this .venv's editable install of the repository itself; an older tree's
+    top-level `bake` package straight from code_root."""
+    pyproject = code_root / "pyproject.toml"
+    if '"seacabin.bake" = "bake"' not in pyproject.read_text():
+        return code_root, "bake.pipeline"
+    package = shim / "seacabin"
+    package.mkdir(parents=True)
+    (package / "__init__.py").write_text("")
+    for name in ("bake", "runtime", "blender_scripts"):
+        (package / name).symlink_to(code_root / name, target_is_directory=True)
+    return shim, "seacabin.bake.pipeline"
 
 
 def _baseline_tree(commit: str, into: Path) -> Path:
