@@ -9,8 +9,9 @@ below), float32 output. Each runs in its own process from panorama to KTX2 file:
 and `python -m bench.bench_ibl --ours`; times are that process's wall clock and CPU seconds
 (children's rusage: user + sys, every thread), the least of ROUNDS rounds that run the three
 processes in turn. The end-to-end rows time `seacabin-bake env` itself (--size 256 --samples
-1024), which also writes the box-filtered cube, the irradiance cube and SH9, in float16. The Khronos CLI also writes its 256^2 BRDF LUT (1024 samples a texel, about
-11% of its samples), which cannot be switched off.
+1024), which also writes the box-filtered cube, the irradiance cube and SH9, in float16. The
+Khronos CLI also writes its 256^2 BRDF LUT (1024 samples a texel, about 11% of its samples),
+which cannot be switched off.
 
 Error: against a brute-force numpy integral of the split-sum definition over all 393,216
 texels of the source cube, at 48 random texels of each mip 1..8 (and the 6 of mip 8), as the
