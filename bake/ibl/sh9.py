@@ -95,8 +95,12 @@ def irradiance_cube(faces: np.ndarray, size: int = IRRADIANCE_FACE) -> np.ndarra
     weighted = np.hstack([src.reshape(-1, channels) * omega, omega]).astype(np.float32)
     normals = cubemap.face_directions(size).reshape(-1, 3).astype(np.float32)
     out = np.empty((normals.shape[0], channels), np.float32)
-    for start in range(0, normals.shape[0], 1024):  # 1024 x 6n^2 weights at a time
-        cos = np.maximum(normals[start : start + 1024] @ w_dirs.T, 0.0)
+    # 128 normals x 6n^2 weights at a time: 3 MiB at 32^2, which stays in cache and in the
+    # heap (1024 at a time, 24 MiB, took 2-3x as long, most of it the first touch of pages
+    # the allocator had mapped anew for each block)
+    for start in range(0, normals.shape[0], 128):
+        cos = normals[start : start + 128] @ w_dirs.T
+        np.maximum(cos, 0.0, out=cos)
         sums = cos @ weighted
-        out[start : start + 1024] = sums[:, :channels] / sums[:, channels:]
+        out[start : start + 128] = sums[:, :channels] / sums[:, channels:]
     return out.reshape(6, size, size, channels)
