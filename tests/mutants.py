@@ -696,8 +696,22 @@ MUTANTS = (
     Mutant(
         "light-class-sun-by-shading-normal-only",
         "runtime/shaders/pbr_lighting.glsl",
-        "dot(s.N, Ls) > 0.0 && dot(s.Ng, Ls) > 0.0;",
-        "dot(s.N, Ls) > 0.0;",
+        "    bool faces_sun = dot(s.Ng, Ls) > 0.0 || sun_shadow_mode() == 0;",
+        "    bool faces_sun = true;",
+        (LIGHT_CLASSES,),
+    ),
+    Mutant(
+        "light-class-forgets-shadows-off",
+        "runtime/shaders/pbr_lighting.glsl",
+        "    bool faces_sun = dot(s.Ng, Ls) > 0.0 || sun_shadow_mode() == 0;",
+        "    bool faces_sun = dot(s.Ng, Ls) > 0.0;",
+        (LIGHT_CLASSES,),
+    ),
+    Mutant(
+        "gbuffer-without-shadow-mode",
+        "runtime/passes/pbr.py",
+        '                set_uniform(p, "u_shadow_mode", sun_mode)\n',
+        "",
         (LIGHT_CLASSES,),
     ),
     Mutant(

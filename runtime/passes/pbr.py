@@ -280,8 +280,10 @@ class PbrPass:
         view = self._debug_view(frame.settings.debug_view)
         deferred = frame.settings.fast_paths and not frame.mirrored and view.channel == 0
         if deferred:  # the G-buffer pass classifies each pixel's light (pbr_deferred.glsl)
+            sun_mode = sun_shadow_mode(self.shadow, frame.settings)
             for p in self.gbuffer_programs.values():
                 p["u_ibl"] = self._ibl_on(frame, view)
+                set_uniform(p, "u_shadow_mode", sun_mode)
         else:
             self._bind_lighting(self.program, frame, view)
         lightmap = self.lightmap if frame.settings.lightmap else None

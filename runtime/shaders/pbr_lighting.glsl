@@ -217,8 +217,10 @@ vec3 image_based_light(Surface s, vec3 V) {
 int light_class(Surface s) {
     int terms = 0;
     vec3 Ls = normalize(u_sun_dir);
-    // Else sun_shadow (NdotL of Ng) or brdf_direct (of N) gives 0.
-    bool sun = u_sun_irradiance != vec3(0.0) && dot(s.N, Ls) > 0.0 && dot(s.Ng, Ls) > 0.0;
+    // Else brdf_direct (NdotL of N) gives 0, or sun_shadow does (NdotL of Ng) when it filters:
+    // with shadows off it is 1 there, and a normal map can turn N toward the sun.
+    bool faces_sun = dot(s.Ng, Ls) > 0.0 || sun_shadow_mode() == 0;
+    bool sun = u_sun_irradiance != vec3(0.0) && dot(s.N, Ls) > 0.0 && faces_sun;
     if (sun) terms |= LIGHT_SUN;
     if (s.lamp_mask != 0) terms |= LIGHT_LAMPS;
     if (u_ibl && !s.has_lightmap) terms |= LIGHT_SH9;

@@ -55,10 +55,14 @@ def _stencil(view) -> np.ndarray:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("lightmap", [True, False])
-def test_frames_by_class_equal_the_one_program_frames(view, lightmap):
+@pytest.mark.parametrize(
+    ("lightmap", "shadows"), [(True, "pcf"), (False, "pcf"), (True, "off"), (True, "pcss")]
+)
+def test_frames_by_class_equal_the_one_program_frames(view, lightmap, shadows):
+    """With the sun's shadows off too: sun_shadow then lights a pixel whose geometric normal
+    faces away from the sun, and a normal map can turn its shading normal toward it."""
     pbr = view.renderer.pbr
-    settings = replace(Settings(), lightmap=lightmap)
+    settings = replace(Settings(), lightmap=lightmap, shadows=shadows)
     classes_seen = set()
     for name, camera in _cameras(view).items():
         pbr.light_classes = False
