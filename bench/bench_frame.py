@@ -40,10 +40,11 @@ ROOT = Path(__file__).resolve().parent.parent
 OLD_COMMIT = "97fb1d0"
 SIZE = "1280x720"
 # CPU time with LP_NUM_THREADS=0 varies little from frame to frame within a stretch, but a
-# shared machine runs whole processes up to 45% slower for minutes at a time: three rounds
-# alternate old and new and keep each side's least disturbed, two frames a preset each.
+# shared machine runs whole processes up to 45% slower for minutes at a time: six rounds
+# alternate old and new and keep each side's least disturbed, two frames a preset each (with
+# three, the same code's ratio ranged 2.5-4.1x as one side or the other drew only slow rounds).
 FRAMES = int(os.environ.get("SEACABIN_BENCH_FRAMES", "2"))
-ROUNDS = int(os.environ.get("SEACABIN_BENCH_ROUNDS", "3"))
+ROUNDS = int(os.environ.get("SEACABIN_BENCH_ROUNDS", "6"))
 CACHE = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "seacabin-bench"
 
 
