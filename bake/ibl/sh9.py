@@ -98,9 +98,10 @@ def irradiance_cube(faces: np.ndarray, size: int = IRRADIANCE_FACE) -> np.ndarra
     # 128 normals x 6n^2 weights at a time: 3 MiB at 32^2, which stays in cache and in the
     # heap (1024 at a time, 24 MiB, took 2-3x as long, most of it the first touch of pages
     # the allocator had mapped anew for each block)
-    for start in range(0, normals.shape[0], 128):
-        cos = normals[start : start + 128] @ w_dirs.T
+    block = 128
+    for start in range(0, normals.shape[0], block):
+        cos = normals[start : start + block] @ w_dirs.T
         np.maximum(cos, 0.0, out=cos)
         sums = cos @ weighted
-        out[start : start + 128] = sums[:, :channels] / sums[:, channels:]
+        out[start : start + block] = sums[:, :channels] / sums[:, channels:]
     return out.reshape(6, size, size, channels)
